@@ -1,0 +1,42 @@
+# Everything a user needs: `make figures` and `make test` work on a fresh machine.
+SHELL := /bin/bash
+PY ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+export OMP_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
+
+.PHONY: setup test lint figures sweep record clean-cache bench
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet torch==2.13.0
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check madqn pipeline tests benchmarks
+
+figures: $(STAMP)
+	$(BIN)/python -m pipeline stage=all
+
+sweep: $(STAMP)
+	$(BIN)/python -m pipeline -m stage=sweep_point hydra/launcher=joblib shield.K_mm=0.5,1,2,4 shield.beta=0.05,0.1,0.2
+
+record: $(STAMP)
+	$(BIN)/python -m pipeline.record_runs
+
+clean-cache:
+	rm -rf .cache
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/plant_step.py
+	$(BIN)/python benchmarks/train_speed.py
+	$(BIN)/python benchmarks/link_latency.py

@@ -1,0 +1,187 @@
+"""One Plant interface for every robot: CC simulator, hardware twin, nitinol tube, remote.
+
+A plant is driven by cable increments ``dq_mm = (dq_pitch, dq_yaw)`` once per control
+period ``dt_s`` and answers with an :class:`Observation`. The guard in
+:meth:`Plant.step` runs before any model: a non-finite command is refused (the state
+does not move), and a command that would bend the segment beyond ``max_bend_deg`` is
+clamped radially in cable space. Both are reported in the Observation.
+"""
+
+from __future__ import annotations
+
+import importlib
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from madqn.robot import cc
+
+DT_S = 0.05  # 20 Hz control rate (paper, Fig. 7 caption)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a plant reports after a reset or a step.
+
+    tip_mm: (3,) measured tip position (tracker output, with its noise), mm.
+    q_mm: (2,) cable pulls (pitch, yaw) now in force after the guard, mm.
+    t_s: time since the last reset, s.
+    contact_N: magnitude of the external contact force (foam and rod), N.
+    true_tip_mm: (3,) noise-free model tip (equals ``tip_mm`` on a real robot), mm.
+    clamped: the last command was clamped to the bend limit.
+    refused: the last command was refused (non-finite) and did not move the robot.
+    backbone_mm: (n, 3) backbone points base to tip for visualisation, or None.
+    payload_g: payload hanging at the tip at this time, g.
+    """
+
+    tip_mm: np.ndarray
+    q_mm: np.ndarray
+    t_s: float
+    contact_N: float = 0.0
+    true_tip_mm: np.ndarray | None = None
+    clamped: bool = False
+    refused: bool = False
+    backbone_mm: np.ndarray | None = None
+    payload_g: float = 0.0
+
+
+@dataclass
+class PlantState:
+    """Solver output for one commanded cable pull."""
+
+    true_tip_mm: np.ndarray
+    measured_tip_mm: np.ndarray
+    contact_N: float = 0.0
+    backbone_mm: np.ndarray | None = None
+    payload_g: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+class Plant(ABC):
+    """Base class: command guard, clock and bookkeeping; subclasses supply the model.
+
+    Subclasses implement :meth:`_reset_model` and :meth:`_solve`; they never see a
+    command that the guard refused or had to clamp beyond ``max_bend_deg``.
+    """
+
+    name: str = "plant"
+
+    def __init__(self, dt_s: float = DT_S, r_mm: float = cc.R_MM, max_bend_deg: float = 90.0):
+        if not (np.isfinite(dt_s) and dt_s > 0):
+            raise ValueError(f"dt_s must be positive, got {dt_s!r}")
+        self.dt_s = float(dt_s)
+        self.r_mm = float(r_mm)
+        self.max_bend_deg = float(max_bend_deg)
+        # cable-space radius that corresponds to max_bend_deg on the nominal CC map
+        self.q_limit_mm = self.r_mm * np.deg2rad(self.max_bend_deg)
+        self.q_mm = np.zeros(2)
+        self.t_s = 0.0
+        self.rng = np.random.default_rng()
+        self._last: Observation | None = None
+
+    # -- the interface ----------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> Observation:
+        """Straighten the robot, restart the clock and (if given) reseed the noise."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self.q_mm = np.zeros(2)
+        self.t_s = 0.0
+        self._reset_model(self.rng)
+        return self._observe(self._solve(self.q_mm.copy()))
+
+    def home(self) -> Observation:
+        """Return to straight (q = 0) between episodes; the clock and noise go on."""
+        self.q_mm = np.zeros(2)
+        self.t_s += self.dt_s
+        return self._observe(self._solve(self.q_mm.copy()))
+
+    def step(self, dq_mm) -> Observation:
+        """Apply cable increments ``dq_mm`` (2,) in mm for one control period."""
+        dq = np.asarray(dq_mm, dtype=float)
+        if dq.shape != (2,):
+            raise ValueError(f"dq_mm must have shape (2,), got {dq.shape}")
+        self.t_s += self.dt_s
+        if not np.all(np.isfinite(dq)):
+            if self._last is None:
+                raise RuntimeError("step() before reset()")
+            return self._observe(self._solve(self.q_mm.copy()), refused=True)
+        q_new, clamped = self.clamp(self.q_mm + dq)
+        self.q_mm = q_new
+        return self._observe(self._solve(q_new.copy()), clamped=clamped)
+
+    def clamp(self, q_mm: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Project cable pulls onto the disk of bends up to ``max_bend_deg``."""
+        norm = float(np.hypot(q_mm[0], q_mm[1]))
+        if norm <= self.q_limit_mm:
+            return np.asarray(q_mm, dtype=float), False
+        return np.asarray(q_mm, dtype=float) * (self.q_limit_mm / norm), True
+
+    def close(self) -> None:
+        """Release resources (sockets, files); a no-op for simulated plants."""
+
+    @property
+    def last(self) -> Observation:
+        if self._last is None:
+            raise RuntimeError("no observation yet: call reset() first")
+        return self._last
+
+    # -- what a model provides ----------------------------------------------------------
+    @abstractmethod
+    def _reset_model(self, rng: np.random.Generator) -> None:
+        """Reset internal model state (warm starts, hysteresis, delays)."""
+
+    @abstractmethod
+    def _solve(self, q_mm: np.ndarray) -> PlantState:
+        """Model response to cable pulls ``q_mm`` (2,) held for one period."""
+
+    def _observe(self, st: PlantState, clamped: bool = False, refused: bool = False):
+        obs = Observation(
+            tip_mm=np.asarray(st.measured_tip_mm, dtype=float),
+            q_mm=self.q_mm.copy(),
+            t_s=self.t_s,
+            contact_N=float(st.contact_N),
+            true_tip_mm=np.asarray(st.true_tip_mm, dtype=float),
+            clamped=clamped,
+            refused=refused,
+            backbone_mm=st.backbone_mm,
+            payload_g=float(st.payload_g),
+        )
+        self._last = obs
+        return obs
+
+
+class CCPlant(Plant):
+    """The paper's simulator: an ideal constant-curvature segment, no noise or loads."""
+
+    name = "cc"
+
+    def __init__(self, length_mm: float = cc.L_MM, r_mm: float = cc.R_MM, dt_s: float = DT_S,
+                 max_bend_deg: float = 90.0):
+        super().__init__(dt_s=dt_s, r_mm=r_mm, max_bend_deg=max_bend_deg)
+        self.length_mm = float(length_mm)
+
+    def _reset_model(self, rng: np.random.Generator) -> None:
+        pass
+
+    def _solve(self, q_mm: np.ndarray) -> PlantState:
+        tip = cc.tip_mm(q_mm, self.length_mm, self.r_mm)
+        return PlantState(true_tip_mm=tip, measured_tip_mm=tip,
+                          backbone_mm=cc.backbone_mm(q_mm, 17, self.length_mm, self.r_mm))
+
+
+# name -> "module:Class"; imported lazily so that `madqn` stays light to import
+PLANTS: dict[str, str] = {
+    "cc": "madqn.plant:CCPlant",
+    "twin": "madqn.robot.twin:TwinPlant",
+    "nitinol": "madqn.robot.notched:NitinolPlant",
+    "remote": "madqn.hardware.client:RemotePlant",
+}
+
+
+def make_plant(name: str, **params) -> Plant:
+    """Build a plant by name: ``"cc"``, ``"twin"``, ``"nitinol"`` or ``"remote"``."""
+    if name not in PLANTS:
+        raise ValueError(f"unknown plant {name!r}; valid names: {', '.join(sorted(PLANTS))}")
+    module, cls = PLANTS[name].split(":")
+    return getattr(importlib.import_module(module), cls)(**params)

@@ -1,0 +1,95 @@
+"""Constant-curvature kinematics of the 2-DoF cable-driven segment (DESIGN 3.1).
+
+Cable pulls ``q_mm = (q_p, q_y)`` map linearly to bend angles about the two axes,
+``theta_x = q_p / r``, ``theta_y = q_y / r``; the segment is a single circular arc of
+length ``L``. Every function accepts any leading batch shape ``(..., 2)``.
+
+The map is written in terms of ``h(theta) = L (1 - cos theta) / theta^2`` so that it is
+smooth through the straight configuration (no singularity at ``theta = 0``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+L_MM = 30.0  # segment length (paper, Section II-A)
+R_MM = 3.25  # cable offset from the axis for the 8 mm robot (assumption, DESIGN 3.1)
+_SERIES_BELOW = 1e-2  # rad; below this the closed forms lose digits to cancellation
+
+
+def _h_and_dh(theta: np.ndarray, length_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``h(theta)`` and ``h'(theta) / theta`` with a series near straight."""
+    small = theta < _SERIES_BELOW
+    t = np.where(small, 1.0, theta)  # placeholder avoids 0/0 in the masked branch
+    h = length_mm * (1.0 - np.cos(t)) / t**2
+    dh_over_t = length_mm * (t * np.sin(t) - 2.0 * (1.0 - np.cos(t))) / t**4
+    t2 = theta**2
+    h_s = length_mm * (0.5 - t2 / 24.0 + t2**2 / 720.0)
+    dh_s = length_mm * (-1.0 / 12.0 + t2 / 180.0)
+    return np.where(small, h_s, h), np.where(small, dh_s, dh_over_t)
+
+
+def bend_angles(q_mm: np.ndarray, r_mm: float = R_MM) -> np.ndarray:
+    """Bend angles ``(theta_x, theta_y)`` in rad, shape ``(..., 2)``."""
+    return np.asarray(q_mm, dtype=float) / r_mm
+
+
+def tip_mm(q_mm: np.ndarray, length_mm: float = L_MM, r_mm: float = R_MM) -> np.ndarray:
+    """Tip position ``(x, y, z)`` in mm for cable pulls ``q_mm`` of shape ``(..., 2)``."""
+    t = bend_angles(q_mm, r_mm)
+    theta = np.hypot(t[..., 0], t[..., 1])
+    h, _ = _h_and_dh(theta, length_mm)
+    small = theta < _SERIES_BELOW
+    z_big = length_mm * np.sin(np.where(small, 1.0, theta)) / np.where(small, 1.0, theta)
+    z = np.where(small, length_mm * (1.0 - theta**2 / 6.0 + theta**4 / 120.0), z_big)
+    return np.stack([h * t[..., 0], h * t[..., 1], z], axis=-1)
+
+
+def jacobian(q_mm: np.ndarray, length_mm: float = L_MM, r_mm: float = R_MM) -> np.ndarray:
+    """``d(x, y) / d(q_p, q_y)`` in mm/mm, shape ``(..., 2, 2)``.
+
+    In bend angles ``J = h I + (h'/theta) t t^T``; in cable space ``J_q = J / r``.
+    """
+    t = bend_angles(q_mm, r_mm)
+    theta = np.hypot(t[..., 0], t[..., 1])
+    h, dh_t = _h_and_dh(theta, length_mm)
+    eye = np.eye(2)
+    jac = h[..., None, None] * eye + dh_t[..., None, None] * t[..., :, None] * t[..., None, :]
+    return jac / r_mm
+
+
+def inverse(xy_mm: np.ndarray, length_mm: float = L_MM, r_mm: float = R_MM) -> np.ndarray:
+    """Cable pulls that put the tip at ``xy_mm`` (shape ``(..., 2)``), bends up to 90 deg+.
+
+    The radial offset ``rho = L (1 - cos theta) / theta`` is monotone in ``theta`` on
+    ``[0, 2.33]`` rad, so a safeguarded Newton iteration on ``theta`` is exact there.
+    Raises ``ValueError`` for a point outside the reachable disk.
+    """
+    xy = np.asarray(xy_mm, dtype=float)
+    rho = np.hypot(xy[..., 0], xy[..., 1])
+    theta_max = 2.33
+    rho_max = length_mm * (1.0 - np.cos(theta_max)) / theta_max
+    if np.any(rho > rho_max):
+        raise ValueError(f"target beyond the reachable radius {rho_max:.2f} mm")
+    theta = np.clip(2.0 * rho / length_mm, 0.0, theta_max)  # straight-line first guess
+    for _ in range(30):
+        h, dh_t = _h_and_dh(theta, length_mm)
+        f = h * theta - rho  # rho(theta) = h theta
+        df = h + dh_t * theta**2  # d(h theta)/dtheta = h + h' theta
+        step = f / df
+        theta = np.clip(theta - step, 0.0, theta_max)
+        if np.all(np.abs(step) < 1e-13):
+            break
+    phi = np.arctan2(xy[..., 1], xy[..., 0])
+    return np.stack([theta * np.cos(phi), theta * np.sin(phi)], axis=-1) * r_mm
+
+
+def backbone_mm(
+    q_mm: np.ndarray, n_points: int = 17, length_mm: float = L_MM, r_mm: float = R_MM
+) -> np.ndarray:
+    """Points along the arc from base to tip, shape ``(n_points, 3)`` for one ``q_mm`` (2,)."""
+    q = np.asarray(q_mm, dtype=float)
+    s = np.linspace(0.0, 1.0, n_points)
+    # a partial arc of length s L carries the bend s theta: same curvature throughout
+    pts = tip_mm(q[None, :] * s[:, None], length_mm * np.maximum(s, 1e-12), r_mm)
+    return pts * (s > 0)[:, None]

@@ -1,0 +1,134 @@
+"""The tracking task: actions, per-agent reward (Eqs. 1-2), termination, targets and paths.
+
+Conventions: ``delta_mm = target - tip`` in x and y, shape ``(..., 2)``; agent 0 is the
+pitch pair (x), agent 1 the yaw pair (y). Paths are arrays of targets ``(T, 2)`` in mm,
+one row per control step at ``dt_s`` (20 Hz by default).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ACTIONS_MM = np.array([-0.2, -0.1, 0.1, 0.2])  # per agent per step (paper, Section II-B)
+MAX_STEPS = 200  # steps per episode (Table 1 / Section III)
+ARRIVAL_MM = 0.25  # Euclidean error counted as arrival
+HOLD_STEPS = 10  # steps the arrival must hold to end an episode
+DT_S = 0.05  # 20 Hz
+
+
+def joint_actions(actions_mm: np.ndarray = ACTIONS_MM) -> np.ndarray:
+    """The single-agent action set: all (pitch, yaw) pairs, shape ``(16, 2)``.
+
+    Index ``k`` is the pair ``(k // 4, k % 4)`` of per-agent indices.
+    """
+    a = np.asarray(actions_mm, dtype=float)
+    return np.stack(np.meshgrid(a, a, indexing="ij"), axis=-1).reshape(-1, 2)
+
+
+def agent_rewards(delta_prev_mm: np.ndarray, delta_mm: np.ndarray) -> np.ndarray:
+    """Per-agent reward ``r = -|delta| + mu`` on each agent's own axis, shape ``(..., 2)``.
+
+    ``mu`` is +1 when the agent's error magnitude shrank, -1 when it grew and 0 when it is
+    unchanged. The paper writes the signed difference; the magnitude is what its text
+    means ("moving towards the target") and is the reading used here (assumption).
+    """
+    d0 = np.abs(np.asarray(delta_prev_mm, dtype=float))
+    d1 = np.abs(np.asarray(delta_mm, dtype=float))
+    return -d1 + np.sign(d0 - d1)
+
+
+class Termination:
+    """Episode end for ``n`` parallel episodes: arrival held, or the step limit.
+
+    ``update(error_mm)`` is called once per step with the Euclidean errors ``(n,)`` and
+    returns ``(terminated, truncated)`` boolean arrays. ``terminated`` means the tip stayed
+    within ``threshold_mm`` for ``hold_steps`` consecutive steps (a true end: no
+    bootstrap); ``truncated`` is the ``max_steps`` time limit.
+    """
+
+    def __init__(self, n: int = 1, max_steps: int = MAX_STEPS, threshold_mm: float = ARRIVAL_MM,
+                 hold_steps: int = HOLD_STEPS):
+        if max_steps < 1 or hold_steps < 1 or threshold_mm <= 0:
+            raise ValueError("max_steps and hold_steps must be >= 1 and threshold_mm > 0")
+        self.n, self.max_steps = n, max_steps
+        self.threshold_mm, self.hold_steps = threshold_mm, hold_steps
+        self.reset()
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        if mask is None:
+            self.steps = np.zeros(self.n, dtype=int)
+            self.held = np.zeros(self.n, dtype=int)
+        else:
+            self.steps[mask] = 0
+            self.held[mask] = 0
+
+    def update(self, error_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        err = np.asarray(error_mm, dtype=float).reshape(self.n)
+        self.steps += 1
+        self.held = np.where(err < self.threshold_mm, self.held + 1, 0)
+        terminated = self.held >= self.hold_steps
+        truncated = (self.steps >= self.max_steps) & ~terminated
+        return terminated, truncated
+
+
+# -- paths -----------------------------------------------------------------------------
+def _n_steps(duration_s: float, dt_s: float) -> int:
+    if not (duration_s > 0 and dt_s > 0):
+        raise ValueError("duration_s and dt_s must be positive")
+    return int(round(duration_s / dt_s))
+
+
+def point(target_mm, duration_s: float = MAX_STEPS * DT_S, dt_s: float = DT_S) -> np.ndarray:
+    """A fixed target held for ``duration_s``."""
+    return np.tile(np.asarray(target_mm, dtype=float).reshape(1, 2), (_n_steps(duration_s, dt_s), 1))
+
+
+def circle(center_mm=(8.0, 8.0), radius_mm: float = 5.0, period_s: float = 40.0,
+           loops: float = 1.0, dt_s: float = DT_S) -> np.ndarray:
+    """Counter-clockwise circle starting at angle 0 (the point right of the centre)."""
+    t = np.arange(_n_steps(period_s * loops, dt_s)) * dt_s
+    ang = 2 * np.pi * t / period_s
+    c = np.asarray(center_mm, dtype=float)
+    return c + radius_mm * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+
+
+def square(center_mm=(8.0, 8.0), side_mm: float = 8.0, period_s: float = 40.0,
+           loops: float = 1.0, dt_s: float = DT_S) -> np.ndarray:
+    """Square traversed at constant speed, starting at a corner."""
+    t = np.arange(_n_steps(period_s * loops, dt_s)) * dt_s
+    u = (t / period_s % 1.0) * 4.0  # 0..4 along the perimeter, one unit per side
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float) * side_mm / 2
+    k = np.minimum(u.astype(int), 3)
+    f = (u - k)[:, None]
+    return np.asarray(center_mm, dtype=float) + corners[k] * (1 - f) + corners[k + 1] * f
+
+
+def infinity(center_mm=(8.0, 8.0), width_mm: float = 10.0, height_mm: float = 5.0,
+             period_s: float = 40.0, loops: float = 1.0, dt_s: float = DT_S) -> np.ndarray:
+    """Lemniscate of Gerono: ``x = w/2 sin(s)``, ``y = h/2 sin(2 s)``."""
+    t = np.arange(_n_steps(period_s * loops, dt_s)) * dt_s
+    s = 2 * np.pi * t / period_s
+    xy = np.stack([width_mm / 2 * np.sin(s), height_mm / 2 * np.sin(2 * s)], axis=-1)
+    return np.asarray(center_mm, dtype=float) + xy
+
+
+def line(start_mm=(-15.0, 10.0), end_mm=(15.0, 10.0), duration_s: float = 30.0,
+         dt_s: float = DT_S) -> np.ndarray:
+    """Straight segment from ``start_mm`` to ``end_mm`` at constant speed."""
+    n = _n_steps(duration_s, dt_s)
+    f = np.linspace(0.0, 1.0, n)[:, None]
+    return np.asarray(start_mm, float) * (1 - f) + np.asarray(end_mm, float) * f
+
+
+TRAJECTORIES = {"point": point, "circle": circle, "square": square, "infinity": infinity,
+                "line": line}
+
+
+def make_trajectory(name: str, **params) -> np.ndarray:
+    """Path ``(T, 2)`` in mm by name; ``ValueError`` lists the valid names."""
+    if name not in TRAJECTORIES:
+        raise ValueError(f"unknown trajectory {name!r}; valid names: {', '.join(TRAJECTORIES)}")
+    path = TRAJECTORIES[name](**params)
+    if not np.all(np.isfinite(path)):
+        raise ValueError(f"trajectory {name!r} has non-finite points")
+    return path
