@@ -1,0 +1,3 @@
+# Pure statics: no delay, backlash, friction or tracker noise.
+enabled: false
+params: {}

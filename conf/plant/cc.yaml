@@ -1,0 +1,2 @@
+# The ideal constant-curvature model: no loads, no effects (sanity runs).
+kind: cc

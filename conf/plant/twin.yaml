@@ -1,0 +1,2 @@
+# The embedded hardware twin (madqn.robot.twin), in-process.
+kind: twin

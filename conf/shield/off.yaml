@@ -1,0 +1,2 @@
+# No shield: the raw action set A.
+enabled: false

@@ -1,0 +1,3 @@
+# Compute every stage (through the cache).
+kind: sim
+dir: data/recorded

@@ -1,0 +1,2 @@
+# run the all stage (and, through the cache, everything upstream of it)
+name: all

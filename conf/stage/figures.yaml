@@ -1,0 +1,2 @@
+# run the figures stage (and, through the cache, everything upstream of it)
+name: figures

@@ -1,0 +1,2 @@
+# run the hw_train stage (and, through the cache, everything upstream of it)
+name: hw_train

@@ -1,0 +1,2 @@
+# run the trajectory stage (and, through the cache, everything upstream of it)
+name: trajectory

@@ -1,0 +1,17 @@
+"""Controllers behind one interface: MADQN, the single-agent DQN baseline and KMOC."""
+
+from madqn.agents.base import CONTROLLERS, Controller
+from madqn.agents.dqn import DQNConfig
+from madqn.agents.kmoc import KMOC
+from madqn.agents.madqn import MADQN
+from madqn.agents.single import SingleDQN
+
+__all__ = ["CONTROLLERS", "Controller", "DQNConfig", "KMOC", "MADQN", "SingleDQN",
+           "make_controller"]
+
+
+def make_controller(name: str, **params) -> Controller:
+    """Build a controller by kind: ``"madqn"``, ``"dqn"`` or ``"kmoc"``."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}; valid names: {', '.join(sorted(CONTROLLERS))}")
+    return CONTROLLERS[name](**params)

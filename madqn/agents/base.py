@@ -1,0 +1,147 @@
+"""The one controller interface: S seeds (S parallel plants) per controller object.
+
+Per step the control loop calls ``act`` on the errors ``delta_mm = target - tip``
+``(S, 2)`` and the cable pulls ``q_mm`` ``(S, 2)``, applies the answer, then calls
+``observe`` with the rewards and ``learn``. Discrete controllers answer per-agent action
+indices ``(S, 2)`` into ``madqn.task.ACTIONS_MM`` (the shield then maps them to cable
+increments); continuous ones answer cable increments in mm ``(S, 2)``.
+
+Checkpoints are ``torch.save``d state dicts holding only tensors and plain Python values,
+read back with ``torch.load(..., weights_only=True)``. ``seed_state(s)`` is the state of a
+one-seed controller holding seed ``s``; ``load_seed_state(s, state)`` puts such a state
+into slot ``s``, so seeds trained together can be continued apart, and vice versa.
+"""
+
+from __future__ import annotations
+
+import os
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+import torch
+
+CONTROLLERS: dict[str, type[Controller]] = {}
+
+
+def seed_list(n_seeds: int, seed) -> list[int]:
+    """Per-seed integers: ``seed + s`` for an int, or the given sequence of length S."""
+    if int(n_seeds) < 1:
+        raise ValueError(f"n_seeds must be >= 1, got {n_seeds!r}")
+    if np.ndim(seed) == 0:
+        return [int(seed) + s for s in range(int(n_seeds))]
+    seeds = [int(s) for s in seed]
+    if len(seeds) != int(n_seeds):
+        raise ValueError(f"got {len(seeds)} seeds for n_seeds={n_seeds}")
+    return seeds
+
+
+class Controller(ABC):
+    """Abstract controller for ``n_seeds`` independent parallel plants."""
+
+    kind: ClassVar[str]
+    discrete: ClassVar[bool]
+    n_seeds: int
+    seeds: list[int]
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if "kind" in cls.__dict__:
+            CONTROLLERS[cls.kind] = cls
+
+    # -- control ------------------------------------------------------------------------
+    @abstractmethod
+    def act(self, delta_mm: np.ndarray, q_mm: np.ndarray, explore: bool = True,
+            active: np.ndarray | None = None) -> np.ndarray:
+        """Actions ``(S, 2)``: action indices if ``discrete`` else cable increments in mm.
+
+        ``active`` (bool ``(S,)``, default all) marks seeds still running; idle seeds
+        consume no random numbers and keep their exploration schedule.
+        """
+
+    def observe(self, delta_mm: np.ndarray, idx: np.ndarray, rewards: np.ndarray,
+                next_delta_mm: np.ndarray, terminated: np.ndarray, active: np.ndarray) -> None:
+        """Record one transition per active seed (a no-op for non-learning controllers).
+
+        delta_mm, next_delta_mm: ``(S, 2)``; idx: what ``act`` returned ``(S, 2)``;
+        rewards: per-agent ``(S, 2)``; terminated: true episode ends ``(S,)``.
+        """
+
+    def learn(self, active: np.ndarray) -> float | None:
+        """One learning step for the active seeds; mean loss, or None if nothing learnt."""
+        return None
+
+    @property
+    def epsilon(self) -> np.ndarray:
+        """Exploration rate per seed ``(S,)`` (zero for controllers that do not explore)."""
+        return np.zeros(self.n_seeds)
+
+    # -- state --------------------------------------------------------------------------
+    @abstractmethod
+    def init_kwargs(self) -> dict:
+        """Constructor keyword arguments (plain values) that rebuild this controller."""
+
+    @abstractmethod
+    def _rows(self, seeds: np.ndarray) -> dict:
+        """Learned state of seed slots ``seeds`` (tensors and plain values)."""
+
+    @abstractmethod
+    def _set_rows(self, seeds: np.ndarray, rows: dict) -> None:
+        """Inverse of :meth:`_rows`."""
+
+    def state_dict(self) -> dict:
+        return {"kind": self.kind, "init": self.init_kwargs(),
+                "rows": self._rows(np.arange(self.n_seeds))}
+
+    def load_state_dict(self, state: dict) -> None:
+        self._check(state, self.init_kwargs())
+        self._set_rows(np.arange(self.n_seeds), state["rows"])
+
+    def seed_state(self, s: int) -> dict:
+        """State dict of a one-seed controller holding seed slot ``s``."""
+        if not 0 <= s < self.n_seeds:
+            raise ValueError(f"seed slot {s} out of range 0..{self.n_seeds - 1}")
+        init = dict(self.init_kwargs(), n_seeds=1, seed=[self.seeds[s]])
+        return {"kind": self.kind, "init": init, "rows": self._rows(np.array([s]))}
+
+    def load_seed_state(self, s: int, state: dict) -> None:
+        """Put a one-seed state (from :meth:`seed_state` or a 1-seed controller) in slot s."""
+        if not 0 <= s < self.n_seeds:
+            raise ValueError(f"seed slot {s} out of range 0..{self.n_seeds - 1}")
+        self._check(state, dict(self.init_kwargs(), n_seeds=1))
+        self._set_rows(np.array([s]), state["rows"])
+        self.seeds[s] = int(state["init"]["seed"][0])
+
+    def _check(self, state: dict, want_init: dict) -> None:
+        if not isinstance(state, dict) or "kind" not in state or "rows" not in state:
+            raise ValueError("not a controller checkpoint (needs 'kind', 'init' and 'rows')")
+        if state["kind"] != self.kind:
+            raise ValueError(f"checkpoint is a {state['kind']!r} controller, not {self.kind!r}")
+        got = {k: v for k, v in state["init"].items() if k != "seed"}
+        want = {k: v for k, v in want_init.items() if k != "seed"}
+        if got != want:
+            diff = sorted(k for k in set(got) | set(want) if got.get(k) != want.get(k))
+            raise ValueError(f"checkpoint does not fit this controller; differs in {diff}: "
+                             f"{ {k: got.get(k) for k in diff} } vs { {k: want.get(k) for k in diff} }")
+
+    def save(self, path: str | os.PathLike) -> None:
+        torch.save(self.state_dict(), path)
+
+    @staticmethod
+    def load(path: str | os.PathLike) -> Controller:
+        """Rebuild a controller of the saved kind and shape from ``path``."""
+        state = torch.load(path, weights_only=True)
+        return Controller.from_state_dict(state)
+
+    @staticmethod
+    def from_state_dict(state: dict) -> Controller:
+        if not isinstance(state, dict) or state.get("kind") not in CONTROLLERS:
+            kind = state.get("kind") if isinstance(state, dict) else type(state).__name__
+            raise ValueError(f"unknown controller kind {kind!r}; valid: {sorted(CONTROLLERS)}")
+        ctrl = CONTROLLERS[state["kind"]](**state["init"])
+        ctrl.load_state_dict(state)
+        return ctrl
+
+    def load_file(self, path: str | os.PathLike) -> None:
+        """Load a checkpoint into this controller (it must have the same kind and shape)."""
+        self.load_state_dict(torch.load(path, weights_only=True))

@@ -1,0 +1,209 @@
+"""N independent DQN learners in one module (paper Section II-C, Algorithm 1, Table 1).
+
+Each learner has an evaluate network, a target network, a replay buffer, an epsilon and
+random generators of its own. They are stacked only for speed: one batched forward,
+one backward of a sum of per-learner losses, one Adam step over stacked tensors. A
+learner that is not active in a round (its seed has finished) is masked out of every
+update and stays bit-identical, Adam moments included.
+
+Seeding: learner ``k`` is built from an entropy tuple (e.g. ``(seed, agent)``); a
+``numpy.random.SeedSequence`` of it spawns the torch init seed, the exploration generator
+and the replay-sampling generator, so a learner's whole run depends only on its tuple.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from madqn.agents.qnet import StackedAdam, StackedMLP
+from madqn.agents.replay import StackedReplay
+
+LOSSES = ("mse", "huber")
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    """Every DQN hyperparameter; the defaults are the paper's (Table 1, Section III)."""
+
+    hidden: tuple[int, ...] = (180, 180, 180)  # three hidden layers of 180, ReLU
+    gamma: float = 0.95  # discount factor
+    lr: float = 1e-4  # Adam learning rate
+    batch_size: int = 100  # minibatch per learning step
+    buffer_size: int = 10_000  # replay capacity per learner
+    target_update_steps: int = 200  # learning steps between target copies
+    eps_start: float = 1.0  # initial epsilon
+    eps_decay: float = 0.9995  # epsilon multiplied by this every exploring step
+    eps_min: float = 0.01  # epsilon floor
+    learning_starts: int = 100  # transitions stored before a learner starts learning
+    double_dqn: bool = False  # option: Double DQN target (off in the paper)
+    loss: str = "mse"  # "mse" is Eq. (4); "huber" is an option
+    adam_eps: float = 1e-8  # Adam denominator epsilon (torch default)
+
+    def __post_init__(self):
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        if self.loss not in LOSSES:
+            raise ValueError(f"loss must be one of {LOSSES}, got {self.loss!r}")
+        if not (0 <= self.gamma <= 1 and self.lr > 0 and 0 < self.eps_decay <= 1):
+            raise ValueError("need 0 <= gamma <= 1, lr > 0 and 0 < eps_decay <= 1")
+        if min(self.batch_size, self.buffer_size, self.target_update_steps) < 1:
+            raise ValueError("batch_size, buffer_size and target_update_steps must be >= 1")
+        if not (0 <= self.eps_min <= self.eps_start <= 1):
+            raise ValueError("need 0 <= eps_min <= eps_start <= 1")
+        if self.learning_starts < 1 or any(h < 1 for h in self.hidden):
+            raise ValueError("learning_starts and hidden widths must be >= 1")
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+
+class StackedDQN:
+    """``len(entropies)`` DQN learners with ``n_actions`` outputs and ``state_dim`` inputs."""
+
+    def __init__(self, n_actions: int, state_dim: int, entropies: Sequence[Sequence[int]],
+                 cfg: DQNConfig):
+        self.cfg, self.n_actions, self.state_dim = cfg, int(n_actions), int(state_dim)
+        self.n = len(entropies)
+        seqs = [np.random.SeedSequence([int(e) for e in ent]).spawn(3) for ent in entropies]
+        init_seeds = [int(s[0].generate_state(1, np.uint64)[0] >> 1) for s in seqs]
+        self.net = StackedMLP((state_dim, *cfg.hidden, n_actions), init_seeds)
+        self.target = self.net.flat.clone()
+        self.grad = torch.zeros_like(self.net.flat)
+        self.opt = StackedAdam(self.net.flat, self.net.learner_of, self.n, lr=cfg.lr,
+                               eps=cfg.adam_eps)
+        self.explore_rngs = [np.random.default_rng(s[1]) for s in seqs]
+        self.replay = StackedReplay(self.n, cfg.buffer_size, state_dim,
+                                    [np.random.default_rng(s[2]) for s in seqs])
+        self.epsilon = np.full(self.n, cfg.eps_start)
+        self.learn_steps = np.zeros(self.n, dtype=np.int64)
+
+    # -- acting ---------------------------------------------------------------------------
+    def act(self, states: np.ndarray, explore: bool, active: np.ndarray) -> np.ndarray:
+        """Epsilon-greedy action index per learner, ``(N,)``, for ``states`` ``(N, state_dim)``.
+
+        Only learners in ``active`` draw random numbers and decay epsilon.
+        """
+        with torch.no_grad():
+            x = torch.as_tensor(states, dtype=torch.float32).view(self.n, 1, self.state_dim)
+            action = self.net(x)[:, 0].argmax(dim=1).numpy().copy()
+        if explore:
+            for k in np.flatnonzero(active):
+                rng = self.explore_rngs[k]
+                if rng.random() < self.epsilon[k]:
+                    action[k] = rng.integers(self.n_actions)
+            self.epsilon[active] = np.maximum(self.epsilon[active] * self.cfg.eps_decay,
+                                              self.cfg.eps_min)
+        return action
+
+    def store(self, s, a, r, s2, terminated, active) -> None:
+        """Add one transition per active learner (arrays with leading dim N)."""
+        self.replay.add(np.asarray(s, np.float32), np.asarray(a, np.int64),
+                        np.asarray(r, np.float32), np.asarray(s2, np.float32),
+                        np.asarray(terminated, np.float32), np.asarray(active, bool))
+
+    # -- learning -------------------------------------------------------------------------
+    def learn(self, active: np.ndarray) -> float | None:
+        """One gradient step for each active learner with enough data; mean loss or None."""
+        cfg = self.cfg
+        ready = np.asarray(active, bool) & (self.replay.size >= cfg.learning_starts)
+        k = np.flatnonzero(ready)
+        if k.size == 0:
+            return None
+        if k.size == self.n:
+            s, a, r, s2, term = self.replay.sample(k, cfg.batch_size)
+        else:  # idle learners get zero rows; their loss is masked out below
+            s = np.zeros((self.n, cfg.batch_size, self.state_dim), np.float32)
+            s2, a = s.copy(), np.zeros((self.n, cfg.batch_size), np.int64)
+            r, term = np.zeros((2, self.n, cfg.batch_size), np.float32)
+            s[k], a[k], r[k], s2[k], term[k] = self.replay.sample(k, cfg.batch_size)
+        s, s2 = torch.from_numpy(s), torch.from_numpy(s2)
+        a, r, term = torch.from_numpy(a), torch.from_numpy(r), torch.from_numpy(term)
+
+        with torch.no_grad():
+            q_next_target = self.net.forward(s2, self.target)
+            if cfg.double_dqn:
+                a_next = self.net(s2).argmax(dim=2, keepdim=True)
+                q_next = q_next_target.gather(2, a_next).squeeze(2)
+            else:
+                q_next = q_next_target.max(dim=2).values
+            # bootstrap unless the episode truly ended (the time limit bootstraps)
+            y = r + cfg.gamma * (1.0 - term) * q_next
+            q_all, inputs = self.net.forward_cache(s)
+            q = q_all.gather(2, a.unsqueeze(2)).squeeze(2)
+            diff = q - y
+            if cfg.loss == "mse":  # Eq. (4): mean squared TD error per learner
+                per_learner = (diff**2).mean(dim=1)
+                d_q = diff * (2.0 / cfg.batch_size)
+            else:
+                per_learner = F.smooth_l1_loss(q, y, reduction="none").mean(dim=1)
+                d_q = diff.clamp(-1.0, 1.0) / cfg.batch_size
+            mask = torch.from_numpy(ready)
+            d_q.mul_(mask.unsqueeze(1))  # idle learners get no gradient
+            grad_out = torch.zeros_like(q_all).scatter_(2, a.unsqueeze(2), d_q.unsqueeze(2))
+            self.net.backward(inputs, grad_out, self.grad)
+            self.opt.step(self.grad, mask)
+
+            self.learn_steps[ready] += 1
+            copy = ready & (self.learn_steps % cfg.target_update_steps == 0)
+            if copy.all():
+                self.target.copy_(self.net.flat)
+            elif copy.any():
+                rows = torch.from_numpy(copy)
+                for t, p in zip(self.net.views(self.target), self.net.params, strict=True):
+                    t[rows] = p[rows]
+        return float(per_learner[mask].mean())
+
+    # -- state ----------------------------------------------------------------------------
+    def get_rows(self, learners: np.ndarray) -> dict:
+        """Everything learner rows ``learners`` own, as tensors and plain Python values."""
+        idx = torch.as_tensor(np.asarray(learners, np.int64))
+        with torch.no_grad():
+            def take(flat):
+                return [t[idx].clone() for t in self.net.views(flat)]
+            out = {
+                "params": take(self.net.flat), "target": take(self.target),
+                "exp_avg": take(self.opt.exp_avg), "exp_avg_sq": take(self.opt.exp_avg_sq),
+                "adam_steps": self.opt.steps[idx].clone(),
+                "epsilon": torch.from_numpy(self.epsilon[learners].copy()),
+                "learn_steps": torch.from_numpy(self.learn_steps[learners].copy()),
+                "explore_rng": [self.explore_rngs[k].bit_generator.state for k in learners],
+                "replay_rng": [self.replay.rngs[k].bit_generator.state for k in learners],
+                "replay": {n: torch.from_numpy(v[learners].copy())
+                           for n, v in self.replay.arrays().items()},
+            }
+        return out
+
+    def set_rows(self, learners: np.ndarray, rows: dict) -> None:
+        """Inverse of :meth:`get_rows`; raises ValueError on a shape mismatch."""
+        learners = np.asarray(learners, np.int64)
+        idx = torch.as_tensor(learners)
+        groups = [(name, self.net.views(flat)) for name, flat in
+                  (("params", self.net.flat), ("target", self.target),
+                   ("exp_avg", self.opt.exp_avg), ("exp_avg_sq", self.opt.exp_avg_sq))]
+        for name, dst in groups:
+            src = rows[name]
+            if len(src) != len(dst):
+                raise ValueError(f"checkpoint {name!r} has {len(src)} tensors, expected {len(dst)}")
+            for s, d in zip(src, dst, strict=True):
+                want = (len(learners),) + tuple(d.shape[1:])
+                if tuple(s.shape) != want:
+                    raise ValueError(f"checkpoint {name!r} tensor shape {tuple(s.shape)}, "
+                                     f"expected {want}")
+        self.replay.load_arrays({n: v.numpy() for n, v in rows["replay"].items()}, learners)
+        with torch.no_grad():
+            for name, dst in groups:
+                for s, d in zip(rows[name], dst, strict=True):
+                    d[idx] = s.to(d.dtype)
+        self.opt.steps[idx] = rows["adam_steps"].to(torch.int64)
+        self.epsilon[learners] = rows["epsilon"].numpy()
+        self.learn_steps[learners] = rows["learn_steps"].numpy()
+        for k, st_e, st_r in zip(learners, rows["explore_rng"], rows["replay_rng"], strict=True):
+            self.explore_rngs[k].bit_generator.state = st_e
+            self.replay.rngs[k].bit_generator.state = st_r
+

@@ -1,0 +1,260 @@
+"""Tip tracking on a continuum manipulator, as a PettingZoo parallel env and a Gymnasium env.
+
+Both wrap one plant (``"cc"``, ``"twin"`` or ``"nitinol"``) and one target path:
+
+* :func:`parallel_env`: agents ``"pitch"`` and ``"yaw"``; each observes
+  ``delta = target - tip`` (x, y) in mm as ``Box(2,) float32``, acts in ``Discrete(4)``
+  over :data:`madqn.task.ACTIONS_MM` on its own cable pair and is rewarded on its own
+  axis (:func:`madqn.task.agent_rewards`).
+* :class:`ContinuumTrackingEnv` (``"madqn/ContinuumTracking-v0"``): one agent with the 16
+  joint actions (index ``k`` is the pair ``(k // 4, k % 4)``) and the summed reward.
+
+The chosen actions pass through the shield (Algorithm 2) before the plant; ``info`` holds
+what was executed. An episode starts straight (seeded reset, or the robot returns home)
+and ends per :class:`madqn.task.Termination`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from madqn.plant import PLANTS, Plant
+from madqn.robot import cc
+from madqn.shield import OFF, ShieldConfig, boundary_mm, safe_actions
+from madqn.task import (
+    ACTIONS_MM,
+    ARRIVAL_MM,
+    HOLD_STEPS,
+    MAX_STEPS,
+    Termination,
+    agent_rewards,
+    joint_actions,
+    make_trajectory,
+)
+
+ENV_PLANTS = ("cc", "twin", "nitinol")
+SCENES = ("free", "foam", "rod")
+AGENTS = ("pitch", "yaw")
+DEFAULT_TARGET_MM = (10.0, -10.0)  # sim_train target (paper, Section III-A)
+
+
+def _shield_config(shield: ShieldConfig | Mapping[str, Any] | bool | None) -> ShieldConfig:
+    if isinstance(shield, ShieldConfig):
+        return shield
+    if shield is None or shield is False:
+        return OFF
+    if shield is True:
+        return ShieldConfig()
+    if isinstance(shield, Mapping):
+        try:
+            return ShieldConfig(**shield)
+        except TypeError as exc:
+            fields = ", ".join(inspect.signature(ShieldConfig).parameters)
+            raise ValueError(f"bad shield fields {dict(shield)}; valid fields: {fields}") from exc
+    raise ValueError(f"shield must be a ShieldConfig, a dict of its fields or a bool, "
+                     f"got {type(shield).__name__}")
+
+
+def _path(target_mm, trajectory, trajectory_params: Mapping[str, Any] | None) -> np.ndarray:
+    """Targets ``(T, 2)`` in mm from a point, a named trajectory or an array."""
+    if trajectory is None:
+        point = np.asarray(DEFAULT_TARGET_MM if target_mm is None else target_mm, dtype=float)
+        if point.shape != (2,) or not np.all(np.isfinite(point)):
+            raise ValueError(f"target_mm must be a finite (x, y) pair in mm, got {target_mm!r}")
+        return point[None, :]
+    if target_mm is not None:
+        raise ValueError("give either target_mm or trajectory, not both")
+    if isinstance(trajectory, str):
+        return make_trajectory(trajectory, **dict(trajectory_params or {}))
+    if isinstance(trajectory, Mapping):
+        params = dict(trajectory)
+        if "name" not in params:
+            raise ValueError("a trajectory dict needs a 'name' key (and the path's parameters)")
+        return make_trajectory(params.pop("name"), **params)
+    path = np.asarray(trajectory, dtype=float)
+    if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0 or not np.all(np.isfinite(path)):
+        raise ValueError(f"trajectory array must be finite with shape (T, 2), got {path.shape}")
+    return path
+
+
+def build_plant(plant: str, payload_g: float, scene: str,
+                plant_params: Mapping[str, Any] | None) -> Plant:
+    """Build a plant, passing ``payload_g`` and ``scene`` only to models that take them."""
+    if plant not in ENV_PLANTS:
+        raise ValueError(f"unknown plant {plant!r}; valid names: {', '.join(ENV_PLANTS)}")
+    if scene not in SCENES:
+        raise ValueError(f"unknown scene {scene!r}; valid names: {', '.join(SCENES)}")
+    if not (np.isfinite(payload_g) and payload_g >= 0):
+        raise ValueError(f"payload_g must be finite and >= 0, got {payload_g!r}")
+    module, name = PLANTS[plant].split(":")
+    cls = getattr(importlib.import_module(module), name)
+    accepted = inspect.signature(cls).parameters
+    params = dict(plant_params or {})
+    for key, value, neutral in (("payload_g", float(payload_g), 0.0), ("scene", scene, "free")):
+        if key in params:
+            raise ValueError(f"pass {key} as its own argument, not in plant_params")
+        if key in accepted:
+            params[key] = value
+        elif value != neutral:
+            label = "CC" if plant == "cc" else plant
+            raise ValueError(f"the {label} model has no loads: {plant!r} takes no {key} "
+                             f"(payload_g must be 0 and scene 'free'), got {key}={value!r}")
+    return cls(**params)
+
+
+class TrackingCore:
+    """The task shared by both envs: plant, path, shield, rewards and termination.
+
+    ``max_steps`` ends an episode (truncation); ``hold_steps`` consecutive steps within
+    ``threshold_mm`` end it as arrival (termination). For a moving path ``hold_steps``
+    defaults to "never" so the whole path is tracked; the target advances one sample per
+    step and holds the last one.
+    """
+
+    def __init__(self, plant: str = "cc", payload_g: float = 0.0, scene: str = "free",
+                 target_mm=None, trajectory=None,
+                 trajectory_params: Mapping[str, Any] | None = None,
+                 shield: ShieldConfig | Mapping[str, Any] | bool | None = False,
+                 plant_params: Mapping[str, Any] | None = None, max_steps: int = MAX_STEPS,
+                 hold_steps: int | None = None, threshold_mm: float = ARRIVAL_MM):
+        self.path_mm = _path(target_mm, trajectory, trajectory_params)
+        self.shield = _shield_config(shield)
+        self.plant = build_plant(plant, payload_g, scene, plant_params)
+        if hold_steps is None:
+            hold_steps = HOLD_STEPS if trajectory is None else max_steps + 1
+        self.termination = Termination(1, max_steps, threshold_mm, hold_steps)
+        self.max_steps = int(max_steps)
+        self._seeded = False
+
+    def target(self, k: int) -> np.ndarray:
+        return self.path_mm[min(k, len(self.path_mm) - 1)]
+
+    def reset(self, seed: int | None) -> tuple[np.ndarray, dict]:
+        """Straighten the robot; a seed (or the first reset) restarts the plant."""
+        if seed is not None or not self._seeded:
+            obs = self.plant.reset(seed)
+            self._seeded = True
+        else:
+            obs = self.plant.home()
+        self.termination.reset()
+        self.k = 0
+        self.delta_mm = self.target(0) - obs.tip_mm[:2]
+        return self.delta_mm.astype(np.float32), self._info(obs, np.zeros(2),
+                                                            boundary_mm(self.delta_mm, self.shield))
+
+    def step(self, index: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool, bool, dict]:
+        """Apply per-agent action indices ``(2,)``; rewards are per agent, shape ``(2,)``."""
+        action_mm, bound_mm = safe_actions(np.asarray(index), self.delta_mm, self.shield)
+        obs = self.plant.step(action_mm)
+        self.k += 1
+        delta_prev, self.delta_mm = self.delta_mm, self.target(self.k) - obs.tip_mm[:2]
+        rewards = agent_rewards(delta_prev, self.delta_mm)
+        terminated, truncated = self.termination.update(np.hypot(*self.delta_mm))
+        info = self._info(obs, action_mm, bound_mm)
+        return self.delta_mm.astype(np.float32), rewards, bool(terminated[0]), \
+            bool(truncated[0]), info
+
+    def _info(self, obs, action_mm: np.ndarray, bound_mm: np.ndarray) -> dict:
+        return {"tip_mm": obs.tip_mm.copy(), "target_mm": self.target(self.k).copy(),
+                "q_mm": obs.q_mm.copy(), "action_mm": np.asarray(action_mm, float).copy(),
+                "boundary_mm": np.asarray(bound_mm, float).copy(),
+                "contact_N": float(obs.contact_N), "error_mm": float(np.hypot(*self.delta_mm)),
+                "true_tip_mm": obs.true_tip_mm.copy(), "payload_g": float(obs.payload_g),
+                "t_s": float(obs.t_s), "step": self.k, "clamped": obs.clamped}
+
+    def close(self) -> None:
+        self.plant.close()
+
+
+def _observation_space(path_mm: np.ndarray) -> spaces.Box:
+    """``delta`` bounds: the tip stays within a segment length of the axis; twice that
+    leaves room for tracker noise and longer builds."""
+    limit = float(np.max(np.abs(path_mm))) + 2 * cc.L_MM
+    return spaces.Box(-limit, limit, shape=(2,), dtype=np.float32)
+
+
+class ContinuumTrackingParallelEnv(ParallelEnv):
+    """Two agents, ``"pitch"`` (x) and ``"yaw"`` (y); see the module docstring."""
+
+    metadata = {"name": "continuum_tracking_v0", "render_modes": [], "is_parallelizable": True}
+    render_mode = None
+
+    def __init__(self, **kwargs):
+        self.core = TrackingCore(**kwargs)
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self._obs_space = {a: _observation_space(self.core.path_mm) for a in AGENTS}
+        self._act_space = {a: spaces.Discrete(len(ACTIONS_MM)) for a in AGENTS}
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._obs_space[agent]
+
+    def action_space(self, agent: str) -> spaces.Discrete:
+        return self._act_space[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            for i, a in enumerate(AGENTS):
+                self._act_space[a].seed(seed + i)
+        delta, info = self.core.reset(seed)
+        self.agents = list(AGENTS)
+        return {a: delta.copy() for a in AGENTS}, {a: dict(info) for a in AGENTS}
+
+    def step(self, actions: Mapping[str, int]):
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"step() needs an action for every live agent; missing {missing}")
+        index = np.array([int(actions[a]) for a in AGENTS])
+        delta, rewards, terminated, truncated, info = self.core.step(index)
+        agents = list(self.agents)
+        if terminated or truncated:
+            self.agents = []
+        return ({a: delta.copy() for a in agents},
+                {a: float(r) for a, r in zip(agents, rewards, strict=True)},
+                {a: terminated for a in agents}, {a: truncated for a in agents},
+                {a: dict(info) for a in agents})
+
+    def close(self) -> None:
+        self.core.close()
+
+
+class ContinuumTrackingEnv(gymnasium.Env):
+    """Single-agent view: ``Discrete(16)`` joint actions and the summed reward."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, **kwargs):
+        self.core = TrackingCore(**kwargs)
+        self.observation_space = _observation_space(self.core.path_mm)
+        self.action_space = spaces.Discrete(len(joint_actions()))
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.action_space.seed(seed)
+        return self.core.reset(seed)
+
+    def step(self, action: int):
+        k = int(action)
+        if not self.action_space.contains(k):
+            raise ValueError(f"action must be in 0..{self.action_space.n - 1}, got {action!r}")
+        n = len(ACTIONS_MM)
+        delta, rewards, terminated, truncated, info = self.core.step(np.array([k // n, k % n]))
+        info["rewards"] = rewards.copy()
+        return delta, float(rewards.sum()), terminated, truncated, info
+
+    def close(self) -> None:
+        self.core.close()
+
+
+def parallel_env(**kwargs) -> ContinuumTrackingParallelEnv:
+    """The PettingZoo parallel env; keyword arguments as :class:`TrackingCore`."""
+    return ContinuumTrackingParallelEnv(**kwargs)

@@ -1,0 +1,206 @@
+"""RemotePlant: the Plant interface over the hardware link (protocol v1).
+
+``make_plant("remote", host=..., port=...)`` drives a robot served by
+``python -m madqn.hardware.server`` (or a lab's own server) exactly like a local plant:
+the base class guard runs first (a non-finite command is refused, a bend beyond the
+robot's limit is clamped), then one ``move`` request goes out and its ``read`` reply is
+the Observation. One round trip per control step.
+
+Failures are loud: a server that is gone or silent past ``read_timeout_s`` raises
+:class:`ConnectionError` naming host and port, and the connection is dropped; motion
+commands are never retried (a reply lost in flight leaves the robot state unknown, so
+the next ``reset()`` reconnects and homes).
+"""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+
+from madqn.hardware import protocol as P
+from madqn.plant import DT_S, Observation, Plant, PlantState
+
+
+class RemoteError(RuntimeError):
+    """The server answered with an ``error`` message; ``code`` is the protocol error code."""
+
+    def __init__(self, code: str, message: str, fatal: bool):
+        super().__init__(f"{code}: {message}")
+        self.code = code
+        self.fatal = fatal
+
+
+class RemotePlant(Plant):
+    """A robot behind a TCP server. Cable radius and limits come from the server's hello.
+
+    After :meth:`connect` (or the first :meth:`reset`), ``r_mm``, ``q_limit_mm``,
+    ``max_bend_deg`` and ``max_step_mm`` are the served robot's; ``server_info`` holds the
+    hello reply and ``last_reply`` the latest ``read`` reply (with its ``seq``).
+    """
+
+    name = "remote"
+
+    def __init__(self, host: str = "127.0.0.1", port: int = P.DEFAULT_PORT,
+                 token: str | None = None, connect_timeout_s: float = 2.0,
+                 read_timeout_s: float = 1.0, dt_s: float = DT_S):
+        super().__init__(dt_s=dt_s)
+        self.host = str(host)
+        self.port = int(port)
+        self.token = token
+        self.connect_timeout_s = float(connect_timeout_s)
+        self.read_timeout_s = float(read_timeout_s)
+        self.max_step_mm = np.inf
+        self.server_info: dict | None = None
+        self.last_reply: dict | None = None
+        self._sock: socket.socket | None = None
+        self._server_q_mm = np.zeros(2)
+        self._pending_dq_mm: np.ndarray | None = None
+        self._server_clamped = False
+
+    # -- connection ----------------------------------------------------------------------
+    @property
+    def connected(self) -> bool:
+        return self._sock is not None
+
+    def connect(self) -> dict:
+        """Open the connection and say hello (no motion); returns the hello reply."""
+        if self._sock is not None:
+            return self.server_info
+        try:
+            sock = socket.create_connection((self.host, self.port),
+                                            timeout=self.connect_timeout_s)
+        except OSError as exc:
+            raise ConnectionError(f"cannot reach the robot server at {self.host}:{self.port} "
+                                  f"within {self.connect_timeout_s:g} s: {exc}") from None
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        sock.settimeout(self.read_timeout_s)
+        self._sock = sock
+        info = self._request(P.hello_request(self.token))
+        if info["type"] != "hello" or not isinstance(info.get("limits"), dict):
+            self.close()
+            raise ConnectionError(f"robot server at {self.host}:{self.port} sent {info!r} "
+                                  "in reply to hello")
+        lim = info["limits"]
+        self.r_mm = float(lim["r_mm"])
+        self.q_limit_mm = float(lim["q_limit_mm"])
+        self.max_step_mm = float(lim["max_step_mm"])
+        self.max_bend_deg = float(lim.get("max_bend_deg", np.rad2deg(self.q_limit_mm / self.r_mm)))
+        self.server_info = info
+        return info
+
+    def close(self) -> None:
+        """Close the connection; the server stops the motors when its client leaves."""
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+
+    def _request(self, msg: dict) -> dict:
+        """One request, one reply. Transport failures drop the connection and raise."""
+        if self._sock is None:
+            raise ConnectionError(f"not connected to the robot server at {self.host}:{self.port}"
+                                  "; call reset() to connect and home")
+        where = f"robot server at {self.host}:{self.port}"
+        try:
+            self._sock.sendall(P.encode(msg))
+            header = self._recv_exact(P.HEADER.size)
+            reply = P.decode_body(self._recv_exact(P.frame_length(header)))
+        except TimeoutError:
+            self.close()
+            raise ConnectionError(f"{where} did not answer {msg['type']!r} within "
+                                  f"{self.read_timeout_s:g} s") from None
+        except (OSError, EOFError) as exc:
+            self.close()
+            raise ConnectionError(f"lost the {where} during {msg['type']!r}: {exc}") from None
+        except P.FrameError as exc:
+            self.close()
+            raise ConnectionError(f"{where} sent a broken frame: {exc}") from None
+        if reply["type"] == "error":
+            if reply.get("fatal"):
+                self.close()
+            raise RemoteError(str(reply.get("code")), str(reply.get("message")),
+                              bool(reply.get("fatal")))
+        return reply
+
+    def _recv_exact(self, n: int) -> bytes:
+        buf = bytearray()
+        while len(buf) < n:
+            chunk = self._sock.recv(n - len(buf))
+            if not chunk:
+                raise EOFError("the server closed the connection")
+            buf += chunk
+        return bytes(buf)
+
+    def _read_request(self, msg: dict) -> dict:
+        reply = self._request(msg)
+        if reply["type"] != "read":
+            raise RemoteError("bad_field", f"expected a read reply, got {reply['type']!r}", False)
+        P.check_read_reply(reply)
+        self.last_reply = reply
+        self._server_q_mm = np.asarray(reply["q_mm"], dtype=float)
+        self._server_clamped = bool(reply.get("clamped", False))
+        self.q_mm = self._server_q_mm.copy()
+        self.t_s = float(reply["t_s"])
+        return reply
+
+    # -- the Plant interface -------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> Observation:
+        """Connect if needed, say hello, home with a restart of the robot's clock.
+
+        ``seed`` goes to the server, so a served simulated plant draws the same noise as a
+        local one with that seed.
+        """
+        self.connect()
+        reply = self._read_request(P.home_request(reset=True, seed=seed))
+        return self._observe(self._state(reply))
+
+    def home(self) -> Observation:
+        """Drive the robot straight (q = 0); the clock goes on."""
+        reply = self._read_request(P.home_request(reset=False))
+        return self._observe(self._state(reply))
+
+    def step(self, dq_mm) -> Observation:
+        """The base class guard, then one ``move`` round trip (see :meth:`_solve`).
+
+        Raises ``ValueError`` for an increment over the robot's ``max_step_mm`` on an axis
+        (the server would refuse it) and :class:`RemoteError` if the server refuses the move;
+        either way the robot did not move and ``q_mm`` / ``t_s`` stay the server's.
+        """
+        dq = np.asarray(dq_mm, dtype=float)
+        if dq.shape == (2,) and np.any(np.abs(dq) > self.max_step_mm + P.ROUNDOFF_MM):
+            raise ValueError(f"increment {dq.tolist()} mm exceeds the robot's "
+                             f"{self.max_step_mm} mm per axis per step")
+        # kept so that _solve sends the very increment the caller gave: the served plant then
+        # adds it to the same q as a local plant, and clamps it the same way, bit for bit
+        self._pending_dq_mm = dq
+        try:
+            return super().step(dq)
+        except RemoteError:
+            self.q_mm = self._server_q_mm.copy()
+            self.t_s = float(self.last_reply["t_s"]) if self.last_reply else 0.0
+            raise
+        finally:
+            self._pending_dq_mm = None
+
+    def _reset_model(self, rng: np.random.Generator) -> None:
+        """Nothing local: the server resets its robot on ``home`` with ``reset``."""
+
+    def _solve(self, q_mm: np.ndarray) -> PlantState:
+        dq = self._pending_dq_mm
+        if not np.all(np.isfinite(dq)):
+            return self._state(self._read_request(P.move_request([0.0, 0.0])))  # refused: hold
+        # the guard clamped the command to the bend disk: ask the robot to clamp the same way
+        clamp = not np.array_equal(self._server_q_mm + dq, q_mm)
+        return self._state(self._read_request(P.move_request(dq, clamp=clamp)))
+
+    def _observe(self, st: PlantState, clamped: bool = False, refused: bool = False):
+        return super()._observe(st, clamped=clamped or self._server_clamped, refused=refused)
+
+    @staticmethod
+    def _state(reply: dict) -> PlantState:
+        tip = np.asarray(reply["tip_mm"], dtype=float)
+        bb = reply.get("backbone_mm")
+        return PlantState(true_tip_mm=tip, measured_tip_mm=tip,
+                          contact_N=float(reply.get("contact_N") or 0.0),
+                          backbone_mm=None if bb is None else np.asarray(bb, dtype=float),
+                          payload_g=float(reply.get("payload_g") or 0.0))

@@ -1,0 +1,468 @@
+"""Robot server of the hardware link: serves one :class:`Robot` over TCP (protocol v1).
+
+``python -m madqn.hardware.server --plant twin --host 127.0.0.1 --port 0 [--token T]
+[key=value ...]`` serves a simulated plant; a lab serves its own hardware by writing a
+:class:`Robot` over its motor driver and tracker and passing it to :class:`RobotServer`
+(docs/hardware-protocol.md, "Writing a server for your robot").
+
+Threads, stdlib only: one accept thread, one thread per connection. One client at a time
+controls the robot (the first with a valid hello); the others are refused with ``busy``.
+The controlling connection's thread also runs the watchdog: when the motors were
+commanded and nothing arrives for ``watchdog_s``, the robot is stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hmac
+import ipaddress
+import logging
+import math
+import os
+import signal
+import socket
+import sys
+import threading
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+import orjson
+
+from madqn.hardware import protocol as P
+from madqn.plant import Plant, make_plant
+
+log = logging.getLogger("madqn.hardware.server")
+
+MAX_STEP_MM = 0.2  # largest action of the task (ACTIONS_MM), per axis per step
+
+
+@dataclass
+class Reading:
+    """One sample of the robot's sensors.
+
+    t_s: robot clock, s since the last reset. tip_mm: (3,) tracked tip position, mm.
+    q_mm: (2,) cable pulls (pitch, yaw), mm. motors_mm: (4,) motor positions 1..4, mm of
+    cable. contact_N / payload_g: known external force (N) and tip payload (g), or None.
+    backbone_mm: (n, 3) backbone points base to tip, or None. clamped: the last move was
+    clamped to the bend limit by the robot.
+    """
+
+    t_s: float
+    tip_mm: np.ndarray
+    q_mm: np.ndarray
+    motors_mm: np.ndarray
+    contact_N: float | None = None
+    payload_g: float | None = None
+    backbone_mm: np.ndarray | None = None
+    clamped: bool = False
+
+
+def motors_mm_from_q(q_mm: np.ndarray) -> np.ndarray:
+    """Motor positions (4,) for pulls (q_p, q_y): motor 2 pulls q_p, 4 releases it; 1/3 yaw."""
+    return np.array([q_mm[1], q_mm[0], -q_mm[1], -q_mm[0]], dtype=float)
+
+
+def clamp_to_disk(q_mm: np.ndarray, q_limit_mm: float) -> tuple[np.ndarray, bool]:
+    """Project cable pulls (2,) radially onto the disk of radius ``q_limit_mm``."""
+    norm = float(np.hypot(q_mm[0], q_mm[1]))
+    if norm <= q_limit_mm:
+        return np.asarray(q_mm, dtype=float), False
+    return np.asarray(q_mm, dtype=float) * (q_limit_mm / norm), True
+
+
+class Robot(ABC):
+    """What a lab implements for its hardware: motors plus tip tracker.
+
+    The server calls these from one thread at a time and has already checked every
+    command against :meth:`limits`; methods block until the motion is done and the
+    sample is taken.
+    """
+
+    name: str = "robot"
+
+    @abstractmethod
+    def limits(self) -> dict[str, float]:
+        """``q_limit_mm`` (cable disk radius), ``max_step_mm``, ``r_mm``, ``dt_s``."""
+
+    @abstractmethod
+    def home(self, reset: bool, seed: int | None) -> Reading:
+        """Drive to straight (q = 0); ``reset`` also restarts the clock (and reseeds a model)."""
+
+    @abstractmethod
+    def move(self, dq_mm: np.ndarray) -> Reading:
+        """Apply cable increments (2,) mm for one control period, then sample the sensors.
+
+        ``|dq_mm[i]| <= max_step_mm`` is guaranteed. If ``q + dq_mm`` leaves the cable disk
+        (the client asked for clamping), project it radially onto the disk
+        (:func:`clamp_to_disk`) and report ``clamped``.
+        """
+
+    @abstractmethod
+    def read(self) -> Reading:
+        """Sample the sensors without moving."""
+
+    @abstractmethod
+    def stop(self) -> None:
+        """Halt the motors and hold position (watchdog, disconnect, ``stop`` request)."""
+
+
+class PlantRobot(Robot):
+    """A :class:`madqn.plant.Plant` served as a robot (twin, nitinol or cc)."""
+
+    def __init__(self, plant: Plant, max_step_mm: float = MAX_STEP_MM):
+        self.plant = plant
+        self.name = plant.name
+        self.max_step_mm = float(max_step_mm)
+
+    def limits(self) -> dict[str, float]:
+        return {"q_limit_mm": self.plant.q_limit_mm, "max_step_mm": self.max_step_mm,
+                "r_mm": self.plant.r_mm, "dt_s": self.plant.dt_s,
+                "max_bend_deg": self.plant.max_bend_deg}
+
+    def home(self, reset: bool, seed: int | None) -> Reading:
+        return self._reading(self.plant.reset(seed) if reset else self.plant.home())
+
+    def move(self, dq_mm: np.ndarray) -> Reading:
+        return self._reading(self.plant.step(dq_mm))
+
+    def read(self) -> Reading:
+        return self._reading(self.plant.last)
+
+    def stop(self) -> None:
+        # a simulated plant holds its pose between steps: there is no motion to halt
+        return None
+
+    @staticmethod
+    def _reading(obs) -> Reading:
+        return Reading(t_s=obs.t_s, tip_mm=obs.tip_mm, q_mm=obs.q_mm,
+                       motors_mm=motors_mm_from_q(obs.q_mm), contact_N=obs.contact_N,
+                       payload_g=obs.payload_g, backbone_mm=obs.backbone_mm,
+                       clamped=obs.clamped)
+
+
+class _Hangup(Exception):
+    """Close this connection quietly (idle before hello, server shutting down)."""
+
+
+@dataclass
+class _Conn:
+    sock: socket.socket
+    peer: str
+    opened_s: float
+    controlling: bool = False
+    homed: bool = False  # each session starts with a home: the client cannot know q before
+    last_msg_s: float = 0.0
+
+
+class RobotServer:
+    """Serve ``robot`` on ``host:port`` (port 0: any free port; see :attr:`address`).
+
+    State for logs and tests: :attr:`motors_stopped`, :attr:`stop_events` (list of
+    ``(time.monotonic() s, reason)``), :attr:`controller` (peer or None).
+    """
+
+    def __init__(self, robot: Robot, host: str = "127.0.0.1", port: int = 0,
+                 token: str | None = None, watchdog_s: float = 0.25,
+                 hello_timeout_s: float = 5.0, frame_timeout_s: float = 5.0,
+                 max_connections: int = 8):
+        self.robot = robot
+        self.token = token
+        self.watchdog_s = float(watchdog_s)
+        self.hello_timeout_s = float(hello_timeout_s)
+        self.frame_timeout_s = float(frame_timeout_s)
+        self.max_connections = int(max_connections)
+        if not is_loopback(host):
+            log.warning("binding %s: the robot is reachable from the network; use --token "
+                        "and a firewall (docs/hardware.md, Security)", host)
+        self._listener = socket.create_server((host, port))
+        self.address: tuple[str, int] = self._listener.getsockname()[:2]
+        self._lock = threading.Lock()  # guards controller and the connection count
+        self._robot_lock = threading.Lock()
+        self._closing = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._n_conns = 0
+        self._seq = 0
+        self._q_mm = np.zeros(2)
+        self.controller: str | None = None
+        self.motors_stopped = True
+        self.stop_events: list[tuple[float, str]] = []
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def start(self) -> RobotServer:
+        """Accept clients on a background thread; returns self."""
+        t = threading.Thread(target=self._accept_loop, name="robot-accept", daemon=True)
+        t.start()
+        self._threads.append(t)
+        return self
+
+    def close(self) -> None:
+        """Stop accepting, close every connection (stopping the robot), join the threads."""
+        self._closing.set()
+        self._listener.close()
+        for t in list(self._threads):
+            t.join(timeout=2.0)
+
+    def __enter__(self) -> RobotServer:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _accept_loop(self) -> None:
+        self._listener.settimeout(0.2)  # wake up to notice close()
+        while not self._closing.is_set():
+            try:
+                sock, addr = self._listener.accept()
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+            peer = f"{addr[0]}:{addr[1]}"
+            with self._lock:
+                full = self._n_conns >= self.max_connections
+                self._n_conns += 0 if full else 1
+            if full:
+                log.warning("refusing %s: %d connections open", peer, self.max_connections)
+                self._send_quiet(sock, P.error_reply("busy", "too many open connections"))
+                sock.close()
+                continue
+            t = threading.Thread(target=self._serve, args=(sock, peer), daemon=True,
+                                 name=f"robot-conn-{peer}")
+            self._threads = [x for x in self._threads if x.is_alive()] + [t]
+            t.start()
+
+    # -- one connection ------------------------------------------------------------------
+    def _serve(self, sock: socket.socket, peer: str) -> None:
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        conn = _Conn(sock, peer, time.monotonic())
+        log.info("%s connected", peer)
+        try:
+            while True:
+                msg = self._recv(conn)
+                if msg is None:
+                    log.info("%s closed the connection", peer)
+                    break
+                conn.last_msg_s = time.monotonic()
+                reply = self._handle(conn, msg)
+                sock.sendall(P.encode(reply))
+                if reply["type"] == "error" and reply["fatal"]:
+                    break
+        except P.FrameError as exc:
+            log.warning("%s: %s; closing", peer, exc)
+            self._send_quiet(sock, P.error_reply(exc.code, str(exc)))
+        except _Hangup as exc:
+            log.info("%s: %s; closing", peer, exc)
+        except OSError as exc:
+            log.info("%s: connection lost (%s)", peer, exc)
+        finally:
+            if conn.controlling:
+                self._stop(f"controlling client {peer} disconnected")
+                with self._lock:
+                    self.controller = None
+            with self._lock:
+                self._n_conns -= 1
+            sock.close()
+
+    def _recv(self, conn: _Conn) -> dict | None:
+        header = self._recv_exact(conn, P.HEADER.size, in_frame=False)
+        if header is None:
+            return None
+        body = self._recv_exact(conn, P.frame_length(header), in_frame=True)
+        return P.decode_body(body)
+
+    def _recv_exact(self, conn: _Conn, n: int, in_frame: bool) -> bytes | None:
+        """Read n bytes, running the watchdog and the hello/frame deadlines meanwhile."""
+        buf = bytearray()
+        frame_deadline = time.monotonic() + self.frame_timeout_s
+        while len(buf) < n:
+            now = time.monotonic()
+            waits = [0.5]  # poll for server shutdown
+            if conn.controlling and not self.motors_stopped:
+                waits.append(conn.last_msg_s + self.watchdog_s - now)
+            if not conn.controlling:
+                waits.append(conn.opened_s + self.hello_timeout_s - now)
+            if in_frame or buf:
+                waits.append(frame_deadline - now)
+            conn.sock.settimeout(max(min(waits), 0.001))
+            try:
+                chunk = conn.sock.recv(n - len(buf))
+            except TimeoutError:
+                self._on_timeout(conn, frame_deadline if (in_frame or buf) else None)
+                continue
+            if not chunk:
+                if in_frame or buf:
+                    raise P.FrameError("bad_frame", "connection closed inside a frame")
+                return None
+            buf += chunk
+        return bytes(buf)
+
+    def _on_timeout(self, conn: _Conn, frame_deadline: float | None) -> None:
+        now = time.monotonic()
+        if self._closing.is_set():
+            raise _Hangup("server shutting down")
+        if conn.controlling and not self.motors_stopped and \
+                now - conn.last_msg_s >= self.watchdog_s:
+            self._stop(f"watchdog: nothing from {conn.peer} for "
+                       f"{1000 * (now - conn.last_msg_s):.0f} ms")
+        if not conn.controlling and now - conn.opened_s >= self.hello_timeout_s:
+            raise _Hangup(f"no hello within {self.hello_timeout_s:g} s")
+        if frame_deadline is not None and now >= frame_deadline:
+            raise P.FrameError("bad_frame", f"frame incomplete after {self.frame_timeout_s:g} s")
+
+    # -- requests ------------------------------------------------------------------------
+    def _handle(self, conn: _Conn, msg: dict) -> dict:
+        try:
+            req = P.parse_request(msg)
+            if req.type == "hello":
+                return self._hello(conn, req)
+            if not conn.controlling:
+                raise P.MessageError("hello_required", f'send "hello" before "{req.type}"')
+            if req.type in ("move", "read") and not conn.homed:
+                raise P.MessageError("not_homed", f'send "home" before the first "{req.type}"')
+            return self._command(conn, req)
+        except P.MessageError as exc:
+            log.info("%s: %s: %s", conn.peer, exc.code, exc)
+            return P.error_reply(exc.code, str(exc))
+
+    def _hello(self, conn: _Conn, req: P.Request) -> dict:
+        if req.version != P.PROTOCOL_VERSION:
+            raise P.MessageError("version_mismatch", f"client speaks protocol {req.version}, "
+                                 f"server speaks {P.PROTOCOL_VERSION}")
+        if self.token is not None and not hmac.compare_digest(
+                (req.token or "").encode(), self.token.encode()):
+            raise P.MessageError("unauthorized", "missing or wrong token")
+        with self._lock:
+            if self.controller is not None and not conn.controlling:
+                raise P.MessageError("busy", f"robot is controlled by {self.controller}; "
+                                     "one controlling client at a time")
+            self.controller = conn.peer
+        conn.controlling = True
+        log.info("%s controls %s (client %r)", conn.peer, self.robot.name, req.client)
+        return P.hello_reply(self.robot.name, self.robot.limits(), 1000 * self.watchdog_s)
+
+    def _command(self, conn: _Conn, req: P.Request) -> dict:
+        with self._robot_lock:
+            try:
+                if req.type == "move":
+                    self._check_move(np.array(req.dq_mm), req.clamp)
+                    reading = self.robot.move(np.array(req.dq_mm))
+                    self.motors_stopped = False
+                elif req.type == "home":
+                    reading = self.robot.home(req.reset, req.seed)
+                    self.motors_stopped = False
+                    conn.homed = True
+                elif req.type == "stop":
+                    self._stop_locked("stop requested")
+                    if not conn.homed:
+                        raise P.MessageError("not_homed", "motors stopped; no reading is "
+                                             'available before the first "home"')
+                    reading = self.robot.read()
+                else:
+                    reading = self.robot.read()
+            except P.MessageError:
+                raise
+            except Exception as exc:  # a driver fault must not take the server down
+                log.exception("robot fault on %s", req.type)
+                self._stop_locked(f"robot fault: {exc}")
+                return P.error_reply("robot_fault", f"{type(exc).__name__}: {exc}")
+            self._q_mm = np.asarray(reading.q_mm, dtype=float)
+            self._seq += 1
+            return reading_message(reading, self._seq)
+
+    def _check_move(self, dq_mm: np.ndarray, clamp: bool) -> None:
+        lim = self.robot.limits()
+        if np.any(np.abs(dq_mm) > lim["max_step_mm"] + P.ROUNDOFF_MM):
+            raise P.MessageError("step_limit", f"increment {dq_mm.tolist()} mm exceeds "
+                                 f"{lim['max_step_mm']} mm per axis per step")
+        q_new = self._q_mm + dq_mm
+        if not clamp and math.hypot(*q_new) > lim["q_limit_mm"] + P.ROUNDOFF_MM:
+            raise P.MessageError("range_limit", f"move to q = {q_new.tolist()} mm leaves the "
+                                 f"cable disk of radius {lim['q_limit_mm']:.4f} mm")
+
+    def _stop(self, reason: str) -> None:
+        with self._robot_lock:
+            self._stop_locked(reason)
+
+    def _stop_locked(self, reason: str) -> None:
+        try:
+            self.robot.stop()
+        finally:
+            if not self.motors_stopped:
+                log.warning("motors stopped: %s", reason)
+            self.motors_stopped = True
+            self.stop_events.append((time.monotonic(), reason))
+
+    @staticmethod
+    def _send_quiet(sock: socket.socket, msg: dict) -> None:
+        try:
+            sock.settimeout(0.5)
+            sock.sendall(P.encode(msg))
+        except OSError:
+            pass  # the peer is gone or misbehaving: the error reply is best effort
+
+
+def reading_message(r: Reading, seq: int) -> dict:
+    """The ``read`` reply for one :class:`Reading` with sequence number ``seq``."""
+    opt = (lambda v: None if v is None else float(v))
+    return {"type": "read", "seq": seq, "t_s": float(r.t_s), "tip_mm": r.tip_mm,
+            "q_mm": r.q_mm, "motors_mm": r.motors_mm, "contact_N": opt(r.contact_N),
+            "payload_g": opt(r.payload_g), "backbone_mm": r.backbone_mm,
+            "clamped": bool(r.clamped)}
+
+
+def is_loopback(host: str) -> bool:
+    """True for ``localhost`` and loopback addresses (127.0.0.0/8, ::1)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def _plant_params(items: list[str]) -> dict:
+    params = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"plant parameter {item!r} is not key=value")
+        try:
+            params[key] = orjson.loads(value)
+        except orjson.JSONDecodeError:
+            params[key] = value  # a bare word is a string
+    return params
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m madqn.hardware.server",
+                                 description="Serve a plant as a robot over the hardware link.")
+    ap.add_argument("--plant", default="twin", help="cc, twin or nitinol")
+    ap.add_argument("--host", default="127.0.0.1")
+    ap.add_argument("--port", type=int, default=P.DEFAULT_PORT, help="0 picks a free port")
+    ap.add_argument("--token", default=os.environ.get("MADQN_ROBOT_TOKEN"),
+                    help="shared secret clients must send at hello (env MADQN_ROBOT_TOKEN)")
+    ap.add_argument("--watchdog-ms", type=float, default=250.0)
+    ap.add_argument("--max-step-mm", type=float, default=MAX_STEP_MM)
+    ap.add_argument("--log-level", default="INFO")
+    ap.add_argument("params", nargs="*", metavar="key=value", help="plant constructor arguments")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    if args.plant == "remote":
+        raise SystemExit("--plant remote would serve a client; choose cc, twin or nitinol")
+    robot = PlantRobot(make_plant(args.plant, **_plant_params(args.params)), args.max_step_mm)
+    server = RobotServer(robot, args.host, args.port, args.token, args.watchdog_ms / 1000)
+    done = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: done.set())
+    server.start()
+    host, port = server.address
+    print(f"listening on {host}:{port}", flush=True)
+    done.wait()
+    server.close()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,214 @@
+"""Typed schema of the pipeline configuration, registered in Hydra's ConfigStore.
+
+Every group in ``conf/`` (robot, plant, effects, scene, agent, shield, stage, source) is
+validated against one of these dataclasses, so a misspelt key or a wrong type stops the
+run with a message that names the key. Values the paper does not fix are marked
+"assumption" here and listed in the README's assumptions table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+
+STAGE_NAMES = ("sim_train", "hw_train", "trajectory", "payload", "foam", "collision",
+               "nitinol", "shield_sweep", "figures", "tables", "all")
+
+
+@dataclass
+class StageConf:
+    name: str = "all"  # one of STAGE_NAMES
+
+
+@dataclass
+class RobotConf:
+    """Which robot the hardware stages drive; ``params`` go to the plant constructor."""
+
+    name: str = "nylon"  # nylon (8 mm, 16 disks) | nitinol (2.2 mm notched tube)
+    model: str = "twin"  # simulated model for this robot: twin | nitinol
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class PlantConf:
+    """Where the robot lives: ``cc`` (ideal model), ``twin`` (embedded model), ``remote``."""
+
+    kind: str = "twin"
+    host: str = "127.0.0.1"  # remote only
+    port: int = 5555
+    token: str | None = None
+    connect_timeout_s: float = 2.0
+    read_timeout_s: float = 1.0
+
+
+@dataclass
+class EffectsConf:
+    """Non-ideal effects of the hardware twin (DESIGN 3.2); ``enabled=false`` is statics only."""
+
+    enabled: bool = True
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class SceneConf:
+    """Environment geometry used by the foam and collision stages (assumptions)."""
+
+    gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    foam: dict[str, Any] = field(default_factory=dict)
+    rod: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class AgentConf:
+    """A controller and its hyperparameters (paper Table 1 for the DQN family).
+
+    DQN fields mirror ``madqn.agents.dqn.DQNConfig``; ``kmoc_*`` are KMOC's. ``None``
+    keeps the library default.
+    """
+
+    kind: str = "madqn"  # madqn | dqn | kmoc
+    hidden: list[int] = field(default_factory=lambda: [180, 180, 180])
+    lr: float = 1e-4
+    gamma: float = 0.95
+    batch_size: int = 100
+    buffer_size: int = 10000
+    eps_start: float = 1.0
+    eps_decay: float = 0.9995
+    eps_min: float = 0.01
+    target_update_steps: int = 200
+    learning_starts: int = 100  # assumption: transitions stored before learning starts
+    double_dqn: bool = False
+    loss: str = "mse"  # mse (Eq. 4) | huber
+    kmoc_gain: float | None = None  # fraction of the error corrected per step
+    kmoc_lambda: float | None = None  # damping of the bounded least squares
+
+
+@dataclass
+class ShieldConf:
+    enabled: bool = True
+    K_mm: float = 2.0
+    beta: float = 0.1
+    min_boundary_mm: float = 0.05
+    distance: str = "euclidean"  # assumption (the text: "Euclidean distance")
+    safe_set: str = "scaled"  # assumption: A scaled (continuous at |delta| = K)
+
+
+@dataclass
+class SourceConf:
+    kind: str = "sim"  # sim: compute through the cache | recorded: read data/recorded
+    dir: str = "data/recorded"
+
+
+@dataclass
+class CacheConf:
+    dir: str = ".cache"
+    force: bool = False  # recompute the requested stage even if cached
+
+
+@dataclass
+class SimTrainConf:
+    episodes: int = 150  # Table 1: max episodes
+    target_mm: list[float] = field(default_factory=lambda: [10.0, -10.0])
+
+
+@dataclass
+class HwTrainConf:
+    episodes: int = 100
+    target_mm: list[float] = field(default_factory=lambda: [10.0, -10.0])
+    init: str = "scratch"  # assumption: scratch | sim (start from the sim-trained weights)
+
+
+@dataclass
+class TrajectoryConf:
+    shapes: list[str] = field(default_factory=lambda: ["circle", "square", "infinity"])
+    # assumption: sizes and periods (the paper gives none); params of madqn.task paths
+    paths: dict[str, Any] = field(default_factory=dict)
+    lead_in_steps: int = 200
+
+
+@dataclass
+class PayloadConf:
+    point_target_mm: list[float] = field(default_factory=lambda: [10.0, 8.0])
+    payloads_g: list[float] = field(default_factory=lambda: [0.0, 10.0, 30.0])
+    episodes: int = 20  # assumption: repeated point episodes per payload
+    trajectory_payload_g: float = 30.0
+    shapes: list[str] = field(default_factory=lambda: ["circle", "square"])
+
+
+@dataclass
+class FoamConf:
+    points_mm: list[list[float]] = field(
+        default_factory=lambda: [[0.0, 8.0], [0.0, 16.0], [10.0, 16.0]])
+    repeats: int = 20
+    lines: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class CollisionConf:
+    path: dict[str, Any] = field(default_factory=dict)
+    duration_s: float = 450.0
+    force_N: float = 2.0
+    contacts_s: list[list[float]] = field(default_factory=lambda: [[100.0, 100.0], [330.0, 100.0]])
+
+
+@dataclass
+class NitinolConf:
+    robot: dict[str, Any] = field(default_factory=dict)
+    payload_g: float = 10.0
+    train_episodes: int = 100
+    target_mm: list[float] = field(default_factory=lambda: [3.0, -3.0])
+    init: str = "scratch"  # assumption: scratch | nylon (the nylon policy, learning online)
+    shapes: list[str] = field(default_factory=lambda: ["circle", "square"])
+    paths: dict[str, Any] = field(default_factory=dict)
+    lead_in_steps: int = 200
+
+
+@dataclass
+class ShieldSweepConf:
+    K_mm: list[float] = field(default_factory=lambda: [0.5, 1.0, 2.0, 4.0])
+    beta: list[float] = field(default_factory=lambda: [0.05, 0.1, 0.2])
+    shape: str = "circle"
+
+
+@dataclass
+class FiguresConf:
+    out_dir: str = "figures"
+
+
+@dataclass
+class Config:
+    stage: StageConf = field(default_factory=StageConf)
+    robot: RobotConf = field(default_factory=RobotConf)
+    plant: PlantConf = field(default_factory=PlantConf)
+    effects: EffectsConf = field(default_factory=EffectsConf)
+    scene: SceneConf = field(default_factory=SceneConf)
+    agent: AgentConf = field(default_factory=AgentConf)
+    baseline_dqn: AgentConf = field(default_factory=AgentConf)
+    baseline_kmoc: AgentConf = field(default_factory=AgentConf)
+    shield: ShieldConf = field(default_factory=ShieldConf)
+    source: SourceConf = field(default_factory=SourceConf)
+    cache: CacheConf = field(default_factory=CacheConf)
+    seeds: int = 3  # seeds per stage, all in one pass where the controller allows
+    seed: int = 0  # first seed; a stage runs seeds seed .. seed + seeds - 1
+    threads: int = 1  # torch threads per process (sweeps run processes side by side)
+    sim_train: SimTrainConf = field(default_factory=SimTrainConf)
+    hw_train: HwTrainConf = field(default_factory=HwTrainConf)
+    trajectory: TrajectoryConf = field(default_factory=TrajectoryConf)
+    payload: PayloadConf = field(default_factory=PayloadConf)
+    foam: FoamConf = field(default_factory=FoamConf)
+    collision: CollisionConf = field(default_factory=CollisionConf)
+    nitinol: NitinolConf = field(default_factory=NitinolConf)
+    shield_sweep: ShieldSweepConf = field(default_factory=ShieldSweepConf)
+    figures: FiguresConf = field(default_factory=FiguresConf)
+
+
+def register() -> None:
+    """Register the root schema and one schema per group."""
+    cs = ConfigStore.instance()
+    cs.store(name="schema", node=Config)
+    for group, node in [("stage", StageConf), ("robot", RobotConf), ("plant", PlantConf),
+                        ("effects", EffectsConf), ("scene", SceneConf), ("agent", AgentConf),
+                        ("shield", ShieldConf), ("source", SourceConf)]:
+        cs.store(group=group, name="schema", node=node)

@@ -1,0 +1,190 @@
+"""What every stage shares: the stage context (logging to MCAP and frames), and the
+factories that turn config nodes into plants, controllers, shields and paths."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from madqn.agents.base import Controller
+from madqn.plant import Observation, Plant, make_plant
+from madqn.run import RunResult
+from madqn.shield import OFF, ShieldConfig
+from madqn.task import make_trajectory
+from pipeline.cache import Entry
+from pipeline.summaries import canonical
+
+log = logging.getLogger("pipeline")
+
+
+class TaggedRecorder:
+    """Adds the condition columns to every row before it reaches the MCAP recorder."""
+
+    def __init__(self, recorder, tags: dict[str, Any]):
+        self.recorder, self.tags = recorder, tags
+
+    def on_step(self, row: dict, obs: Observation) -> None:
+        self.recorder.on_step({**row, **self.tags}, obs)
+
+    def on_episode(self, row: dict) -> None:
+        self.recorder.on_episode({**row, **self.tags})
+
+
+@dataclass
+class StageContext:
+    """Handed to ``compute``: config, scratch directory, upstream entries, the logs.
+
+    Set ``meta`` (JSON-able facts the figures need, such as contact windows) before the
+    first call to :meth:`recorder`: it is written into the MCAP metadata too.
+    """
+
+    name: str
+    cfg: DictConfig
+    workdir: Path
+    upstream: dict[str, Entry]
+    key: str
+    config: dict
+    meta: dict = field(default_factory=dict)
+    _steps: list = field(default_factory=list)
+    _episodes: list = field(default_factory=list)
+    _mcap: Any = None
+
+    @property
+    def seeds(self) -> list[int]:
+        return [int(self.cfg.seed) + i for i in range(int(self.cfg.seeds))]
+
+    def recorder(self, scene: dict | None = None, source: str | None = None,
+                 **tags) -> TaggedRecorder:
+        """A recorder for one condition; the stage's single MCAP file opens on first use."""
+        if self._mcap is None:
+            from madqn.record import McapRecorder
+
+            self._mcap = McapRecorder(
+                self.workdir / "run.mcap", source=source or plant_source(self.cfg),
+                metadata={"config": self.config, "cache_key": self.key, "stage": self.name,
+                          "meta": self.meta}, scene=scene)
+        return TaggedRecorder(self._mcap, {"stage": self.name, **tags})
+
+    def add(self, result: RunResult, **tags) -> RunResult:
+        """Keep a run's frames, tagged with its condition columns."""
+        tags = {"stage": self.name, **tags}
+        for frame, store in ((result.steps, self._steps), (result.episodes, self._episodes)):
+            frame = frame.copy()
+            for k, v in tags.items():
+                if k not in frame.columns:
+                    frame[k] = v
+            store.append(frame)
+        return result
+
+    def finish(self, meta: dict | None) -> dict:
+        """Write the frames and close the log; returns the manifest body."""
+        if self._mcap is not None:
+            self._mcap.close()
+        self.meta.update(meta or {})
+        steps = canonical(pd.concat(self._steps, ignore_index=True)) if self._steps else None
+        if steps is not None:
+            steps.to_parquet(self.workdir / "summary.parquet", index=False)
+            canonical(pd.concat(self._episodes, ignore_index=True)).to_parquet(
+                self.workdir / "episodes.parquet", index=False)
+        return {"meta": self.meta, "config": self.config,
+                "rows": 0 if steps is None else len(steps)}
+
+
+# -- factories -------------------------------------------------------------------------
+def plant_source(cfg: DictConfig, model: str | None = None) -> str:
+    kind = cfg.plant.kind
+    return "remote" if kind == "remote" else ("cc" if kind == "cc" else model or cfg.robot.model)
+
+
+def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict | None = None,
+                payload_g: float = 0.0, scene: str = "free", **scene_params) -> list[Plant]:
+    """``n`` plants of the configured kind for one condition of an experiment.
+
+    model: the simulated robot (``twin`` or ``nitinol``; default ``cfg.robot.model``).
+    params: robot parameters (default ``cfg.robot.params``).
+    """
+    kind = cfg.plant.kind
+    if kind == "remote":
+        if n != 1:
+            raise ValueError("plant=remote drives one physical robot: run with seeds=1")
+        p = cfg.plant
+        return [make_plant("remote", host=p.host, port=p.port, token=p.token,
+                           connect_timeout_s=p.connect_timeout_s, read_timeout_s=p.read_timeout_s)]
+    if kind == "cc":
+        if payload_g or scene != "free":
+            log.warning("plant=cc models no loads: payload %s g and scene %r ignored", payload_g,
+                        scene)
+        return [make_plant("cc") for _ in range(n)]
+    if kind != "twin":
+        raise ValueError(f"unknown plant kind {kind!r}; valid names: cc, remote, twin")
+    model = model or cfg.robot.model
+    kw = dict(params if params is not None else OmegaConf.to_container(cfg.robot.params))
+    kw.update(twin_effects(cfg) if model == "twin" else {})
+    kw["payload_g"] = float(payload_g)
+    if model == "twin":
+        kw.update(scene=scene, **scene_kwargs(cfg, scene), **scene_params)
+    return [make_plant(model, **kw) for _ in range(n)]
+
+
+def twin_effects(cfg: DictConfig) -> dict:
+    kw = {"effects": bool(cfg.effects.enabled)}
+    kw.update(OmegaConf.to_container(cfg.effects.params))
+    return kw
+
+
+def scene_kwargs(cfg: DictConfig, scene: str) -> dict:
+    kw: dict[str, Any] = {"gravity": tuple(cfg.scene.gravity)}
+    if scene == "foam":
+        kw.update(OmegaConf.to_container(cfg.scene.foam))
+    if scene == "rod":
+        kw.update(OmegaConf.to_container(cfg.scene.rod))
+    return kw
+
+
+def make_controller(agent: DictConfig, n_seeds: int, seeds: list[int],
+                    geometry: dict | None = None) -> Controller:
+    """A controller for ``n_seeds`` from an agent config node.
+
+    geometry: ``length_mm``/``r_mm`` of the CC model KMOC uses (default: the nylon robot).
+    """
+    from madqn.agents import KMOC, MADQN, SingleDQN
+
+    a = OmegaConf.to_container(agent, resolve=True)
+    kind = a.pop("kind")
+    if kind == "kmoc":
+        kw = {k: v for k, v in (("gain", a["kmoc_gain"]), ("lambda_", a["kmoc_lambda"]))
+              if v is not None}
+        return KMOC(n_seeds=n_seeds, seed=seeds, **kw, **(geometry or {}))
+    hyper = {k: v for k, v in a.items() if not k.startswith("kmoc_")}
+    classes = {"madqn": MADQN, "dqn": SingleDQN}
+    if kind not in classes:
+        raise ValueError(f"unknown agent kind {kind!r}; valid names: dqn, kmoc, madqn")
+    return classes[kind](n_seeds=n_seeds, seed=seeds, **hyper)
+
+
+def shield_on(cfg: DictConfig) -> ShieldConfig:
+    """The configured shield, switched on (stages that compare on and off use this)."""
+    s = OmegaConf.to_container(cfg.shield)
+    s["enabled"] = True
+    return ShieldConfig(**s)
+
+
+def shield_of(cfg: DictConfig) -> ShieldConfig:
+    return ShieldConfig(**OmegaConf.to_container(cfg.shield)) if cfg.shield.enabled else OFF
+
+
+def path_of(spec: DictConfig | dict, **override) -> np.ndarray:
+    spec = dict(OmegaConf.to_container(spec) if isinstance(spec, DictConfig) else spec)
+    spec.update(override)
+    return make_trajectory(spec.pop("name"), **spec)
+
+
+def load_checkpoint(entry: Entry, name: str) -> Controller:
+    """A fresh copy of an upstream stage's trained controller."""
+    return Controller.load(entry.file(f"{name}.pt"))

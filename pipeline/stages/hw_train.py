@@ -1,0 +1,30 @@
+"""Section IV-B / Fig. 6: off-policy training on the robot (the twin, or a remote robot)."""
+
+from madqn.run import train
+from pipeline.stages.common import StageContext, load_checkpoint, make_controller, make_plants
+
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "baseline_dqn",
+          "hw_train")
+INITS = ("scratch", "sim")
+
+
+def upstream(cfg) -> list[str]:
+    if cfg.hw_train.init not in INITS:
+        raise ValueError(f"hw_train.init must be one of {INITS}, got {cfg.hw_train.init!r}")
+    return ["sim_train"] if cfg.hw_train.init == "sim" else []
+
+
+def compute(ctx: StageContext) -> dict:
+    c = ctx.cfg.hw_train
+    for agent in (ctx.cfg.agent, ctx.cfg.baseline_dqn):
+        label = agent.kind
+        if c.init == "sim":
+            ctrl = load_checkpoint(ctx.upstream["sim_train"], label)
+        else:
+            ctrl = make_controller(agent, len(ctx.seeds), ctx.seeds)
+        tags = dict(condition=label, controller=label, shield=False)
+        res = train(ctrl, make_plants(ctx.cfg, len(ctx.seeds)), list(c.target_mm),
+                    int(c.episodes), seeds=ctx.seeds, recorder=ctx.recorder(**tags))
+        ctx.add(res, **tags)
+        ctrl.save(ctx.workdir / f"{label}.pt")
+    return {"target_mm": list(c.target_mm), "init": c.init}

@@ -1,0 +1,57 @@
+"""Section IV-G / Fig. 12: the miniature nitinol notched tube under a 10 g payload,
+circle and square, shielded MADQN against KMOC."""
+
+from omegaconf import OmegaConf
+
+from madqn.run import run_trajectory, train
+from pipeline.stages.common import (StageContext, load_checkpoint, make_controller,
+                                    make_plants, path_of, shield_on)
+
+CONFIG = ("seeds", "seed", "plant", "agent", "baseline_kmoc", "shield", "nitinol")
+INITS = ("scratch", "nylon")
+
+
+def upstream(cfg) -> list[str]:
+    if cfg.nitinol.init not in INITS:
+        raise ValueError(f"nitinol.init must be one of {INITS}, got {cfg.nitinol.init!r}")
+    return ["hw_train"] if cfg.nitinol.init == "nylon" else []
+
+
+def _plants(ctx: StageContext, payload_g: float):
+    params = OmegaConf.to_container(ctx.cfg.nitinol.robot)
+    return make_plants(ctx.cfg, len(ctx.seeds), model="nitinol", params=params,
+                       payload_g=payload_g)
+
+
+def compute(ctx: StageContext) -> dict:
+    c, cfg = ctx.cfg.nitinol, ctx.cfg
+    label, n = cfg.agent.kind, len(ctx.seeds)
+    if c.init == "nylon":
+        ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
+    else:
+        ctrl = make_controller(cfg.agent, n, ctx.seeds)
+    plants = _plants(ctx, 0.0)
+    geometry = {"length_mm": plants[0].length_mm, "r_mm": plants[0].r_mm}
+    tags = dict(condition="train", controller=label, shield=False)
+    ctx.add(train(ctrl, plants, list(c.target_mm), int(c.train_episodes), seeds=ctx.seeds,
+                  recorder=ctx.recorder(source="nitinol", **tags)), **tags)
+    ctrl.save(ctx.workdir / f"{label}.pt")
+    for shape in c.shapes:
+        path = path_of(c.paths[shape])
+        for who in (label, "kmoc"):
+            agent = (load_checkpoint_from(ctx, label) if who == label
+                     else make_controller(cfg.baseline_kmoc, n, ctx.seeds, geometry))
+            tags = dict(condition=f"{shape}/{who}", controller=who, shield=agent.discrete,
+                        trajectory=shape, payload_g=float(c.payload_g))
+            res = run_trajectory(_plants(ctx, float(c.payload_g)), agent, path,
+                                 shield=shield_on(cfg), seeds=ctx.seeds,
+                                 lead_in_steps=int(c.lead_in_steps), recorder=ctx.recorder(**tags))
+            ctx.add(res, **tags)
+    return {"geometry": geometry}
+
+
+def load_checkpoint_from(ctx: StageContext, label: str):
+    """The controller this stage just trained, fresh for each test condition."""
+    from madqn.agents.base import Controller
+
+    return Controller.load(ctx.workdir / f"{label}.pt")

@@ -1,0 +1,34 @@
+"""Beyond the paper: shield sensitivity, the circle tracked for a grid of K and beta.
+
+The same grid runs as a Hydra multirun (`make sweep`, one cached trajectory stage per
+job); this stage runs it in one process so that `make figures` can draw it.
+"""
+
+from madqn.run import run_trajectory
+from madqn.shield import ShieldConfig
+from pipeline.stages.common import StageContext, load_checkpoint, make_plants, path_of, shield_on
+
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "agent", "shield", "shield_sweep",
+          "trajectory")
+
+
+def upstream(cfg) -> list[str]:
+    return ["hw_train"]
+
+
+def compute(ctx: StageContext) -> dict:
+    c, cfg = ctx.cfg.shield_sweep, ctx.cfg
+    label, n = cfg.agent.kind, len(ctx.seeds)
+    path = path_of(cfg.trajectory.paths[c.shape], loops=1)  # one loop per grid point
+    base = shield_on(cfg)
+    for K in c.K_mm:
+        for beta in c.beta:
+            shield = ShieldConfig(**{**base.__dict__, "K_mm": float(K), "beta": float(beta)})
+            ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
+            tags = dict(condition=f"K={K:g}/beta={beta:g}", controller=label, shield=True,
+                        trajectory=c.shape, K_mm=float(K), beta=float(beta))
+            res = run_trajectory(make_plants(cfg, n), ctrl, path, shield=shield, seeds=ctx.seeds,
+                                 lead_in_steps=int(cfg.trajectory.lead_in_steps),
+                                 recorder=ctx.recorder(**tags))
+            ctx.add(res, **tags)
+    return {}

@@ -1,0 +1,27 @@
+"""Section III / Fig. 5: MADQN and single-agent DQN trained on the CC simulator."""
+
+from madqn.plant import CCPlant
+from madqn.run import train
+from pipeline.stages.common import StageContext, make_controller
+
+CONFIG = ("seeds", "seed", "agent", "baseline_dqn", "sim_train")
+
+
+def upstream(cfg) -> list[str]:
+    return []
+
+
+def compute(ctx: StageContext) -> dict:
+    c = ctx.cfg.sim_train
+    for agent in (ctx.cfg.agent, ctx.cfg.baseline_dqn):
+        label = agent.kind
+        ctrl = make_controller(agent, len(ctx.seeds), ctx.seeds)
+        if not ctrl.discrete:
+            raise ValueError("sim_train trains learning agents; agent=kmoc does not learn")
+        plants = [CCPlant() for _ in ctx.seeds]
+        tags = dict(condition=label, controller=label, shield=False)
+        res = train(ctrl, plants, list(c.target_mm), int(c.episodes), seeds=ctx.seeds,
+                    recorder=ctx.recorder(source="cc", **tags))
+        ctx.add(res, **tags)
+        ctrl.save(ctx.workdir / f"{label}.pt")
+    return {"target_mm": list(c.target_mm)}

@@ -1,0 +1,78 @@
+"""Stage summaries: what figures and tables read, from the cache or from recorded MCAP.
+
+A summary is the per-step frame, the per-episode frame and the stage's metadata. The
+same frames come out of ``summary.parquet`` / ``episodes.parquet`` in a cache entry and
+out of the entry's ``run.mcap``, so figures drawn from recorded runs equal those drawn
+from the runs that wrote them.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from pipeline.cache import Entry
+
+# data stages: the ones whose runs are logged; figures and tables only read them
+DATA_STAGES = ("sim_train", "hw_train", "trajectory", "payload", "foam", "collision",
+               "nitinol", "shield_sweep")
+
+
+@dataclass
+class Summary:
+    steps: pd.DataFrame
+    episodes: pd.DataFrame
+    meta: dict = field(default_factory=dict)
+
+
+def canonical(df: pd.DataFrame) -> pd.DataFrame:
+    """Fixed column order and dtypes, so frames from parquet and from MCAP compare equal."""
+    out = df.reset_index(drop=True).copy()
+    for c in out.columns:
+        s = out[c]
+        if pd.api.types.is_bool_dtype(s):
+            out[c] = s.astype(bool)
+        elif pd.api.types.is_integer_dtype(s):
+            out[c] = s.astype("int64")
+        elif pd.api.types.is_float_dtype(s):
+            out[c] = s.astype("float64")
+        else:
+            out[c] = s.astype(str)
+    return out[sorted(out.columns)]
+
+
+def from_entry(entry: Entry) -> Summary:
+    """Summary of a cached data stage."""
+    return Summary(canonical(pd.read_parquet(entry.file("summary.parquet"))),
+                   canonical(pd.read_parquet(entry.file("episodes.parquet"))),
+                   entry.manifest.get("meta", {}))
+
+
+def from_mcap(path: str | Path) -> tuple[str, Summary]:
+    """``(stage, summary)`` read back from a stage's MCAP log."""
+    from madqn.record import read_episodes, read_metadata, read_steps
+
+    meta = read_metadata(path)
+    stage = meta.get("stage")
+    if stage not in DATA_STAGES:
+        raise ValueError(f"{path}: metadata names no data stage (stage={stage!r})")
+    extra = meta.get("meta", "{}")
+    extra = json.loads(extra) if isinstance(extra, str) else extra
+    return stage, Summary(canonical(read_steps(path)), canonical(read_episodes(path)), extra)
+
+
+def recorded(directory: str | Path) -> dict[str, Summary]:
+    """Every recorded stage under ``directory`` (one MCAP file per stage run)."""
+    files = sorted(Path(directory).glob("*.mcap"))
+    if not files:
+        raise FileNotFoundError(f"no recorded runs (*.mcap) under {directory}; run `make record`")
+    out: dict[str, Summary] = {}
+    for f in files:
+        stage, summary = from_mcap(f)
+        if stage in out:
+            raise ValueError(f"two recorded runs for stage {stage!r} under {directory}")
+        out[stage] = summary
+    return out

@@ -1,0 +1,89 @@
+"""Stacked learners equal separate nn.Sequential + torch.optim.Adam, and stay independent."""
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from madqn.agents.qnet import StackedAdam, StackedMLP
+
+SIZES = (2, 180, 180, 180, 4)
+
+
+def _sequential_copy(net: StackedMLP, k: int) -> nn.Sequential:
+    layers = []
+    for i in range(0, len(net.params), 2):
+        w, b = net.params[i][k], net.params[i + 1][k, 0]
+        lin = nn.Linear(w.shape[0], w.shape[1])
+        with torch.no_grad():
+            lin.weight.copy_(w.T)
+            lin.bias.copy_(b)
+        layers += [lin, nn.ReLU()]
+    return nn.Sequential(*layers[:-1])
+
+
+def _mse_grad(net, x, a, y):
+    q_all, inputs = net.forward_cache(x)
+    q = q_all.gather(2, a.unsqueeze(2)).squeeze(2)
+    d_q = 2.0 * (q - y) / x.shape[1]
+    grad = torch.zeros(net.numel)
+    net.backward(inputs, torch.zeros_like(q_all).scatter_(2, a.unsqueeze(2), d_q.unsqueeze(2)),
+                 grad)
+    return grad
+
+
+def test_stacked_updates_equal_separate_sequential_adam():
+    n, batch, steps = 3, 100, 25
+    net = StackedMLP(SIZES, seeds=[11, 12, 13])
+    opt = StackedAdam(net.flat, net.learner_of, n, lr=1e-3)
+    refs = [_sequential_copy(net, k) for k in range(n)]
+    ref_opts = [torch.optim.Adam(m.parameters(), lr=1e-3) for m in refs]
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(steps):
+        x = torch.randn(n, batch, 2, generator=gen) * 10
+        a = torch.randint(0, 4, (n, batch), generator=gen)
+        y = torch.randn(n, batch, generator=gen)
+        opt.step(_mse_grad(net, x, a, y))
+        for k in range(n):
+            q = refs[k](x[k]).gather(1, a[k].unsqueeze(1)).squeeze(1)
+            loss = nn.functional.mse_loss(q, y[k])
+            ref_opts[k].zero_grad()
+            loss.backward()
+            ref_opts[k].step()
+    for k in range(n):
+        for i, p in enumerate(refs[k].parameters()):
+            mine = net.params[i][k].T if i % 2 == 0 else net.params[i][k, 0]
+            torch.testing.assert_close(mine, p.detach(), atol=1e-5, rtol=0)
+
+
+def test_init_depends_only_on_own_seed():
+    alone = StackedMLP(SIZES, seeds=[7])
+    many = StackedMLP(SIZES, seeds=[3, 7, 9])
+    for p1, p3 in zip(alone.params, many.params, strict=True):
+        assert torch.equal(p1[0], p3[1])
+    assert not torch.equal(many.params[0][0], many.params[0][1])
+
+
+def test_masked_learner_is_bit_identical_and_others_move():
+    n = 2
+    net = StackedMLP(SIZES, seeds=[1, 2])
+    opt = StackedAdam(net.flat, net.learner_of, n, lr=1e-3)
+    gen = torch.Generator().manual_seed(1)
+    x, a, y = torch.randn(n, 50, 2, generator=gen), torch.randint(0, 4, (n, 50)), torch.zeros(n, 50)
+    opt.step(_mse_grad(net, x, a, y))  # both learn once so the moments are non-zero
+    before = [t.clone() for t in (net.flat, opt.exp_avg, opt.exp_avg_sq)]
+    steps_before = opt.steps.clone()
+    opt.step(_mse_grad(net, x, a, y), mask=torch.tensor([False, True]))
+    for old, new in zip(before, (net.flat, opt.exp_avg, opt.exp_avg_sq), strict=True):
+        o0, n0 = net.views(old)[0][0], net.views(new)[0][0]
+        assert torch.equal(o0, n0)  # learner 0 untouched, bit for bit
+        assert not torch.equal(net.views(old)[0][1], net.views(new)[0][1])
+    assert opt.steps.tolist() == [steps_before[0].item(), steps_before[1].item() + 1]
+
+
+def test_bad_sizes_raise():
+    with pytest.raises(ValueError):
+        StackedMLP((2,), seeds=[0])
+    with pytest.raises(ValueError):
+        StackedMLP(SIZES, seeds=[])
+    assert np.isfinite(StackedMLP(SIZES, seeds=[0]).flat.numpy()).all()
