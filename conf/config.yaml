@@ -13,9 +13,9 @@ defaults:
   - agent@baseline_kmoc: kmoc
   - shield: paper
   - source: sim
-  - override hydra/job_logging: stdout
-  - override hydra/hydra_logging: default
   - _self_
+  - profile: paper   # paper | smoke (tiny sizes for tests); applied after this file
+  - override hydra/job_logging: stdout
 
 seeds: 3          # assumption: the paper reports one robot run; 3 seeds give a spread
 seed: 0
@@ -62,13 +62,13 @@ collision:
 nitinol:
   payload_g: 10.0
   train_episodes: 100
-  target_mm: [3.0, -3.0]     # assumption: a training target inside the small workspace
+  target_mm: [5.0, -5.0]     # assumption: a training target inside the small workspace
   init: scratch              # assumption: trained afresh on the nitinol robot
   shapes: [circle, square]
   lead_in_steps: 200
   paths:                     # assumption: paths scaled to the miniature robot
-    circle: {name: circle, center_mm: [2.0, 2.0], radius_mm: 1.5, period_s: 40.0, loops: 2}
-    square: {name: square, center_mm: [2.0, 2.0], side_mm: 3.0, period_s: 40.0, loops: 2}
+    circle: {name: circle, center_mm: [4.0, 4.0], radius_mm: 2.5, period_s: 40.0, loops: 2}
+    square: {name: square, center_mm: [4.0, 4.0], side_mm: 5.0, period_s: 40.0, loops: 2}
 
 shield_sweep:
   K_mm: [0.5, 1.0, 2.0, 4.0]

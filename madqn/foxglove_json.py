@@ -174,49 +174,70 @@ def _section(scene: Mapping[str, Any], name: str) -> dict | None:
     return {} if part is True else None
 
 
+def _unit(v, default) -> np.ndarray:
+    d = np.asarray(v if v is not None else default, dtype=float)
+    n = float(np.linalg.norm(d))
+    return d / n if np.isfinite(n) and n > 0 else np.asarray(default, dtype=float)
+
+
 def foam_entities(stamp: dict, scene: Mapping[str, Any], n_grid: int = 17) -> list[dict]:
-    """Egg-crate foam ``z0 + A cos(2 pi x/lambda) cos(2 pi y/lambda)`` as a triangle list."""
+    """Egg-crate foam as a triangle list: ``p = o + U u + V v + h(U, V) n`` with
+    ``h = A cos(2 pi U/lambda) cos(2 pi V/lambda)``.
+
+    Takes either a height field over the x-y plane (``z0_mm``, ``center_mm``) or a tilted
+    frame (``origin_mm``, ``u_axis``, ``v_axis``, ``normal``); ``extent_mm`` is the full
+    side length (scalar or ``(u, v)``), centred on the origin.
+    """
     foam = _section(scene, "foam")
     if foam is None:
         return []
-    z0 = float(_first(foam, ("z0_mm", "z_mm", "height_mm"), 0.0))
     amp = float(_first(foam, ("amplitude_mm", "A_mm", "amplitude"), 3.5))
     lam = float(_first(foam, ("wavelength_mm", "lambda_mm", "wavelength"), 20.0))
-    extent = np.atleast_1d(np.asarray(_first(foam, ("extent_mm", "size_mm"), 30.0), float))
-    lo, hi = (-abs(extent[0]), abs(extent[0])) if extent.size == 1 else (extent[0], extent[1])
-    cx, cy = np.asarray(_first(foam, ("center_mm", "centre_mm"), (0.0, 0.0)), float)[:2]
-    g = np.linspace(lo, hi, n_grid)
-    x, y = np.meshgrid(g + cx, g + cy, indexing="ij")
-    z = z0 + amp * np.cos(2 * np.pi * x / lam) * np.cos(2 * np.pi * y / lam)
-    pts = np.stack([x, y, z], axis=-1).reshape(-1, 3)
+    ext = np.resize(np.asarray(_first(foam, ("extent_mm", "size_mm"), 60.0), float), 2)
+    cx, cy = np.resize(np.asarray(_first(foam, ("center_mm", "centre_mm"), 0.0), float), 2)
+    z0 = float(_first(foam, ("z0_mm", "z_mm", "height_mm"), 0.0))
+    origin = np.asarray(_first(foam, ("origin_mm",), (cx, cy, z0)), float)
+    u = _unit(_first(foam, ("u_axis", "u"), None), (1.0, 0.0, 0.0))
+    v = _unit(_first(foam, ("v_axis", "v"), None), (0.0, 1.0, 0.0))
+    nrm = _unit(_first(foam, ("normal", "n"), None), np.cross(u, v))
+    gu, gv = np.meshgrid(np.linspace(-ext[0] / 2, ext[0] / 2, n_grid),
+                         np.linspace(-ext[1] / 2, ext[1] / 2, n_grid), indexing="ij")
+    h = amp * np.cos(2 * np.pi * gu / lam) * np.cos(2 * np.pi * gv / lam)
+    pts = origin + gu[..., None] * u + gv[..., None] * v + h[..., None] * nrm
     k = np.arange(n_grid * n_grid).reshape(n_grid, n_grid)[:-1, :-1].ravel()
     tri = np.stack([k, k + n_grid, k + 1, k + 1, k + n_grid, k + n_grid + 1], axis=-1).ravel()
-    surface = {"pose": _pose((0, 0, 0)), "points": [_xyz(p) for p in pts],
+    surface = {"pose": _pose((0, 0, 0)), "points": [_xyz(p) for p in pts.reshape(-1, 3)],
                "color": _rgba(0.95, 0.8, 0.35, 0.6), "colors": [],
                "indices": [int(i) for i in tri]}
-    return [entity(stamp, "foam", {"z0_mm": z0, "amplitude_mm": amp, "wavelength_mm": lam},
+    return [entity(stamp, "foam", {"amplitude_mm": amp, "wavelength_mm": lam},
                    triangles=[surface])]
 
 
 def rod_entities(stamp: dict, scene: Mapping[str, Any], row: Mapping[str, Any],
                  backbone_mm: np.ndarray | None) -> list[dict]:
-    """The rigid rod as a cylinder, red while it touches the robot (``contact_N > 0``).
+    """The rigid pusher rod as a cylinder along its push ``direction`` whose end touches
+    the robot, red while it pushes (``contact_N > 0``).
 
-    Without a given position it is drawn beside the middle disk of the backbone.
+    The contact point is ``contact_point_mm`` (or ``position_mm``) if given, else the
+    backbone point of ``disk`` (of 16; default the middle one).
     """
     rod = _section(scene, "rod")
     if rod is None:
         return []
     diameter = float(_first(rod, ("diameter_mm",), 2 * float(_first(rod, ("radius_mm",), 1.5))))
-    axis = np.asarray(_first(rod, ("direction", "axis", "axis_dir"), (0.0, 1.0, 0.0)), float)
     length = float(_first(rod, ("length_mm",), 30.0))
-    pos = _first(rod, ("position_mm", "point_mm", "center_mm", "centre_mm"), None)
-    if pos is None:
-        mid = (np.zeros(3) if backbone_mm is None
-               else np.asarray(backbone_mm, float)[len(backbone_mm) // 2])
-        pos = mid + np.array([ROBOT_RADIUS_MM + diameter / 2, 0.0, 0.0])
+    push = _unit(_first(rod, ("direction", "axis"), None), (-1.0, 0.0, 0.0))
+    contact = _first(rod, ("contact_point_mm", "position_mm", "point_mm"), None)
+    if contact is None:
+        if backbone_mm is None:
+            return []
+        pts = np.asarray(backbone_mm, dtype=float)
+        disk = _first(rod, ("disk",), None)
+        i = len(pts) // 2 if disk is None else round(float(disk) / 16 * (len(pts) - 1))
+        contact = pts[int(np.clip(i, 0, len(pts) - 1))]
+    centre = np.asarray(contact, float) - push * (ROBOT_RADIUS_MM + length / 2)
     touching = float(row.get("contact_N") or 0.0) > 0.0
     color = _rgba(0.9, 0.15, 0.1) if touching else _rgba(0.6, 0.6, 0.6, 0.7)
-    cyl = {"pose": _pose(pos, axis), "size": _xyz([diameter, diameter, length]),
+    cyl = {"pose": _pose(centre, push), "size": _xyz([diameter, diameter, length]),
            "bottom_scale": 1.0, "top_scale": 1.0, "color": color}
     return [entity(stamp, "rod", {"contact_N": row.get("contact_N", 0.0)}, cylinders=[cyl])]

@@ -55,7 +55,7 @@ class EffectsConf:
 class SceneConf:
     """Environment geometry used by the foam and collision stages (assumptions)."""
 
-    gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    gravity: list[float] | None = None  # None: the twin's default (docs/models.md)
     foam: dict[str, Any] = field(default_factory=dict)
     rod: dict[str, Any] = field(default_factory=dict)
 
@@ -158,7 +158,7 @@ class NitinolConf:
     robot: dict[str, Any] = field(default_factory=dict)
     payload_g: float = 10.0
     train_episodes: int = 100
-    target_mm: list[float] = field(default_factory=lambda: [3.0, -3.0])
+    target_mm: list[float] = field(default_factory=lambda: [5.0, -5.0])
     init: str = "scratch"  # assumption: scratch | nylon (the nylon policy, learning online)
     shapes: list[str] = field(default_factory=lambda: ["circle", "square"])
     paths: dict[str, Any] = field(default_factory=dict)

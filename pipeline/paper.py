@@ -2,9 +2,9 @@
 and the checks of the paper's claims.
 
 Every metric is computed per seed, then reported as the mean over seeds with a 95 %
-percentile bootstrap confidence interval over seeds (``bootstrap_ci``). Reported values
-come only from ``data/paper/reported.yaml``; reproduced values only from the frames.
-The RMS and bootstrap helpers live here: there is no shared metrics module to import.
+percentile bootstrap confidence interval over seeds (``madqn.metrics.bootstrap_ci``).
+Reported values come only from ``data/paper/reported.yaml``; reproduced values only from
+the frames.
 """
 
 from __future__ import annotations
@@ -13,18 +13,20 @@ import logging
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 import yaml
 
+from madqn.metrics import bootstrap_ci, rms
 from pipeline.summaries import Summary
 
 log = logging.getLogger(__name__)
 
-REPORTED_PATH = Path("data/paper/reported.yaml")
-DEVIATIONS_PATH = Path("data/paper/deviations.yaml")
+# the repository's data files, independent of the working directory
+DATA_DIR = Path(__file__).resolve().parents[1] / "data" / "paper"
+REPORTED_PATH = DATA_DIR / "reported.yaml"
+DEVIATIONS_PATH = DATA_DIR / "deviations.yaml"
 
 # Thresholds of the claims: definitions, not results.
 SUCCESS_BELOW_MM = 0.35  # point-tracking success (paper, Section IV-D); also "converged"
@@ -35,28 +37,6 @@ RMS_FACTOR = 2.0  # a reproduced RMS counts as reproduced within this factor
 
 ROW_COLUMNS = ["experiment", "condition", "metric", "reported", "reproduced", "ci_low",
                "ci_high", "n_seeds", "ratio", "deviation"]
-
-
-# ---------------------------------------------------------------- generic statistics
-def rms(values: Any) -> float:
-    """Root mean square of ``values`` (NaN if empty)."""
-    x = np.asarray(values, dtype=float)
-    return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
-
-
-def bootstrap_ci(values: Any, level: float = 0.95, n_boot: int = 2000,
-                 seed: int = 0) -> tuple[float, float]:
-    """Percentile bootstrap CI of the mean of ``values`` (one value per seed).
-
-    Seeded so tables are reproducible; a single value gives a zero-width interval.
-    """
-    x = np.asarray(values, dtype=float)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return float("nan"), float("nan")
-    means = np.random.default_rng(seed).choice(x, size=(n_boot, x.size)).mean(axis=1)
-    tail = 100 * (1 - level) / 2
-    return float(np.percentile(means, tail)), float(np.percentile(means, 100 - tail))
 
 
 # ---------------------------------------------------------------- frame selection
@@ -312,11 +292,12 @@ def reproduce(summaries: Mapping[str, Summary], reported: Mapping,
             log.info("no %s summary: skipping %s %s", spec.experiment, spec.condition, spec.metric)
             continue
         try:
-            values = spec.per_seed(summary).dropna()
+            values = spec.per_seed(summary)
         except (KeyError, IndexError) as err:
             log.info("cannot compute %s %s %s: %r", spec.experiment, spec.condition, spec.metric,
                      err)
             continue
+        values = values[np.isfinite(values)]
         if values.empty:
             log.info("no data for %s %s %s", spec.experiment, spec.condition, spec.metric)
             continue

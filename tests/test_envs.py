@@ -13,7 +13,6 @@ from pettingzoo.test import parallel_api_test
 
 import madqn  # noqa: F401  (registers the gymnasium env)
 from madqn.envs import ENV_ID, continuum_tracking_v0
-from madqn.robot import cc
 from madqn.shield import ShieldConfig
 from madqn.task import ACTIONS_MM, agent_rewards, make_trajectory
 
@@ -138,9 +137,10 @@ def test_trajectory_target_advances_each_step(trajectory):
 def test_sb3_dqn_trains_briefly():
     sb3 = pytest.importorskip("stable_baselines3")
     env = gymnasium.make(ENV_ID, shield=True)
-    model = sb3.DQN("MlpPolicy", env, learning_starts=50, buffer_size=500, batch_size=32,
-                    train_freq=4, target_update_interval=50, seed=0, verbose=0, device="cpu")
+    model = sb3.DQN("MlpPolicy", env, learning_starts=100, buffer_size=500, batch_size=32,
+                    train_freq=10, target_update_interval=50, seed=0, verbose=0, device="cpu")
     model.learn(total_timesteps=300)
+    assert model.num_timesteps == 300 and model._n_updates > 0
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert env.action_space.contains(int(action))
 
@@ -182,7 +182,7 @@ def test_twin_plant_with_loads(scene):
 
 
 @pytest.mark.skipif(_module_missing("madqn.robot.notched"),
-                    reason="the nitinol robot (madqn.robot.notched.NitinolPlant) is not available yet")
+                    reason="the nitinol robot (madqn.robot.notched) is not available yet")
 def test_nitinol_plant_with_payload():
     env = continuum_tracking_v0.parallel_env(plant="nitinol", payload_g=10.0)
     parallel_api_test(env, num_cycles=50)

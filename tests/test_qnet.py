@@ -8,6 +8,7 @@ from torch import nn
 from madqn.agents.qnet import StackedAdam, StackedMLP
 
 SIZES = (2, 180, 180, 180, 4)
+torch.set_num_threads(1)  # small matmuls: one thread avoids oversubscription
 
 
 def _sequential_copy(net: StackedMLP, k: int) -> nn.Sequential:
@@ -35,9 +36,9 @@ def _mse_grad(net, x, a, y):
 def test_stacked_updates_equal_separate_sequential_adam():
     n, batch, steps = 3, 100, 25
     net = StackedMLP(SIZES, seeds=[11, 12, 13])
-    opt = StackedAdam(net.flat, net.learner_of, n, lr=1e-3)
+    opt = StackedAdam(net.flat, net.learner_of, n, lr=1e-4)  # the paper's rate
     refs = [_sequential_copy(net, k) for k in range(n)]
-    ref_opts = [torch.optim.Adam(m.parameters(), lr=1e-3) for m in refs]
+    ref_opts = [torch.optim.Adam(m.parameters(), lr=1e-4) for m in refs]
     gen = torch.Generator().manual_seed(0)
     for _ in range(steps):
         x = torch.randn(n, batch, 2, generator=gen) * 10

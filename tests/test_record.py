@@ -223,3 +223,34 @@ def test_bad_input(tmp_path):
             rec.on_step({"seed": 0, "episode": 0, "step": 0})
         with pytest.raises(ValueError, match="'tip'"):
             rec.on_step({"seed": 0, "episode": 0, "step": 0, "t_s": 0.0, "tip": np.zeros(3)})
+
+
+@pytest.mark.parametrize("scene, present", [
+    ({"scene": "rod", "foam": None,
+      "rod": {"disk": 8, "direction": [0.0, -1.0, 0.0], "contact_point_mm": None}}, {"rod"}),
+    ({"scene": "foam", "rod": None,
+      "foam": {"origin_mm": [0.0, 8.0, 28.0], "u_axis": [1.0, 0.0, 0.0],
+               "v_axis": [0.0, 0.0, 1.0], "normal": [0.0, -1.0, 0.0], "amplitude_mm": 3.0,
+               "wavelength_mm": 20.0, "extent_mm": [60.0, 40.0]}}, {"foam"}),
+    ({"foam": True}, {"foam"}),
+    (None, set()),
+])
+def test_scene_descriptions_are_drawn_tolerantly(tmp_path, scene, present):
+    path = tmp_path / "s.mcap"
+    plant = CCPlant()
+    obs = plant.reset(0)
+    with McapRecorder(path, {}, "twin", scene=scene, viz_every=1) as rec:
+        rec.on_step({"seed": 0, "episode": 0, "step": 0, "t_s": 0.0, "contact_N": 2.0}, obs)
+    _, topics = _messages(path)
+    ents = {e["id"]: e for e in orjson.loads(topics["/scene"][0][2].data)["entities"]}
+    assert set(ents) - {"robot"} == present
+    if "foam" in present and scene.get("foam") is not True:
+        pts = np.array([[p["x"], p["y"], p["z"]] for p in ents["foam"]["triangles"][0]["points"]])
+        height = -(pts[:, 1] - 8e-3)  # along the outward normal -y, in metres
+        assert np.all(np.abs(height) <= 3e-3 + 1e-12) and np.ptp(pts[:, 0]) == pytest.approx(0.06)
+        assert np.ptp(pts[:, 2]) == pytest.approx(0.04)
+    if "rod" in present:
+        cyl = ents["rod"]["cylinders"][0]
+        assert cyl["color"]["r"] > 0.8  # contact_N > 0: drawn as pushing
+        # the rod lies on the +y side of disk 8 and pushes along -y
+        assert cyl["pose"]["position"]["y"] > obs.backbone_mm[8][1] * 1e-3

@@ -1,5 +1,5 @@
-# The bench of Fig. 4: robot hanging along gravity, foam under it, rod at mid length.
+# The bench of Fig. 4: the robot, the foam under it and the rod at mid length.
 # Geometry values default to the twin's documented ones (docs/models.md).
-gravity: [0.0, 0.0, 1.0]
+gravity: null   # null: the twin's default direction (docs/models.md)
 foam: {}
 rod: {}

@@ -126,14 +126,7 @@ class StackedDQN:
         a, r, term = torch.from_numpy(a), torch.from_numpy(r), torch.from_numpy(term)
 
         with torch.no_grad():
-            q_next_target = self.net.forward(s2, self.target)
-            if cfg.double_dqn:
-                a_next = self.net(s2).argmax(dim=2, keepdim=True)
-                q_next = q_next_target.gather(2, a_next).squeeze(2)
-            else:
-                q_next = q_next_target.max(dim=2).values
-            # bootstrap unless the episode truly ended (the time limit bootstraps)
-            y = r + cfg.gamma * (1.0 - term) * q_next
+            y = self.td_targets(r, s2, term)
             q_all, inputs = self.net.forward_cache(s)
             q = q_all.gather(2, a.unsqueeze(2)).squeeze(2)
             diff = q - y
@@ -158,6 +151,19 @@ class StackedDQN:
                 for t, p in zip(self.net.views(self.target), self.net.params, strict=True):
                     t[rows] = p[rows]
         return float(per_learner[mask].mean())
+
+    @torch.no_grad()
+    def td_targets(self, r: torch.Tensor, s2: torch.Tensor, term: torch.Tensor) -> torch.Tensor:
+        """``y = r + gamma (1 - term) max_a Q_target(s2, a)`` (Double DQN: the online
+        argmax evaluated by the target net); r, term ``(N, B)``, s2 ``(N, B, state_dim)``."""
+        q_next_target = self.net.forward(s2, self.target)
+        if self.cfg.double_dqn:
+            a_next = self.net(s2).argmax(dim=2, keepdim=True)
+            q_next = q_next_target.gather(2, a_next).squeeze(2)
+        else:
+            q_next = q_next_target.max(dim=2).values
+        # bootstrap unless the episode truly ended (the 200-step time limit bootstraps)
+        return r + self.cfg.gamma * (1.0 - term) * q_next
 
     # -- state ----------------------------------------------------------------------------
     def get_rows(self, learners: np.ndarray) -> dict:

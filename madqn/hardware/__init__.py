@@ -1,11 +1,26 @@
 """Hardware link: wire protocol, robot server and the RemotePlant client (DESIGN section 7).
 
-See docs/hardware-protocol.md for the protocol and docs/hardware.md for usage.
+See docs/hardware-protocol.md for the protocol and docs/hardware.md for usage. Names are
+imported on first use, so that ``python -m madqn.hardware.server`` runs its module once.
 """
 
-from madqn.hardware.client import RemoteError, RemotePlant
-from madqn.hardware.protocol import PROTOCOL_VERSION
-from madqn.hardware.server import PlantRobot, Reading, Robot, RobotServer
+from __future__ import annotations
 
-__all__ = ["PROTOCOL_VERSION", "PlantRobot", "Reading", "RemoteError", "RemotePlant", "Robot",
-           "RobotServer"]
+import importlib
+
+_EXPORTS = {
+    "PROTOCOL_VERSION": "madqn.hardware.protocol",
+    "RemoteError": "madqn.hardware.client",
+    "RemotePlant": "madqn.hardware.client",
+    "PlantRobot": "madqn.hardware.robot",
+    "Reading": "madqn.hardware.robot",
+    "Robot": "madqn.hardware.robot",
+    "RobotServer": "madqn.hardware.server",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'madqn.hardware' has no attribute {name!r}")
+    return getattr(importlib.import_module(_EXPORTS[name]), name)

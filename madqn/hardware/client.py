@@ -34,6 +34,9 @@ class RemoteError(RuntimeError):
 class RemotePlant(Plant):
     """A robot behind a TCP server. Cable radius and limits come from the server's hello.
 
+    Timeouts: ``connect_timeout_s`` for the TCP connection, ``read_timeout_s`` for every
+    reply except to ``home``, which may drive the motors a long way (``home_timeout_s``).
+
     After :meth:`connect` (or the first :meth:`reset`), ``r_mm``, ``q_limit_mm``,
     ``max_bend_deg`` and ``max_step_mm`` are the served robot's; ``server_info`` holds the
     hello reply and ``last_reply`` the latest ``read`` reply (with its ``seq``).
@@ -43,13 +46,14 @@ class RemotePlant(Plant):
 
     def __init__(self, host: str = "127.0.0.1", port: int = P.DEFAULT_PORT,
                  token: str | None = None, connect_timeout_s: float = 2.0,
-                 read_timeout_s: float = 1.0, dt_s: float = DT_S):
+                 read_timeout_s: float = 1.0, dt_s: float = DT_S, home_timeout_s: float = 30.0):
         super().__init__(dt_s=dt_s)
         self.host = str(host)
         self.port = int(port)
         self.token = token
         self.connect_timeout_s = float(connect_timeout_s)
         self.read_timeout_s = float(read_timeout_s)
+        self.home_timeout_s = float(home_timeout_s)
         self.max_step_mm = np.inf
         self.server_info: dict | None = None
         self.last_reply: dict | None = None
@@ -95,20 +99,25 @@ class RemotePlant(Plant):
             self._sock.close()
             self._sock = None
 
-    def _request(self, msg: dict) -> dict:
-        """One request, one reply. Transport failures drop the connection and raise."""
+    def _request(self, msg: dict, timeout_s: float | None = None) -> dict:
+        """One request, one reply within ``timeout_s`` (default ``read_timeout_s``).
+
+        Transport failures drop the connection and raise :class:`ConnectionError`.
+        """
         if self._sock is None:
             raise ConnectionError(f"not connected to the robot server at {self.host}:{self.port}"
                                   "; call reset() to connect and home")
         where = f"robot server at {self.host}:{self.port}"
+        timeout_s = self.read_timeout_s if timeout_s is None else timeout_s
         try:
+            self._sock.settimeout(timeout_s)
             self._sock.sendall(P.encode(msg))
             header = self._recv_exact(P.HEADER.size)
             reply = P.decode_body(self._recv_exact(P.frame_length(header)))
         except TimeoutError:
             self.close()
             raise ConnectionError(f"{where} did not answer {msg['type']!r} within "
-                                  f"{self.read_timeout_s:g} s") from None
+                                  f"{timeout_s:g} s") from None
         except (OSError, EOFError) as exc:
             self.close()
             raise ConnectionError(f"lost the {where} during {msg['type']!r}: {exc}") from None
@@ -131,8 +140,8 @@ class RemotePlant(Plant):
             buf += chunk
         return bytes(buf)
 
-    def _read_request(self, msg: dict) -> dict:
-        reply = self._request(msg)
+    def _read_request(self, msg: dict, timeout_s: float | None = None) -> dict:
+        reply = self._request(msg, timeout_s)
         if reply["type"] != "read":
             raise RemoteError("bad_field", f"expected a read reply, got {reply['type']!r}", False)
         P.check_read_reply(reply)
@@ -151,12 +160,12 @@ class RemotePlant(Plant):
         local one with that seed.
         """
         self.connect()
-        reply = self._read_request(P.home_request(reset=True, seed=seed))
+        reply = self._read_request(P.home_request(reset=True, seed=seed), self.home_timeout_s)
         return self._observe(self._state(reply))
 
     def home(self) -> Observation:
         """Drive the robot straight (q = 0); the clock goes on."""
-        reply = self._read_request(P.home_request(reset=False))
+        reply = self._read_request(P.home_request(reset=False), self.home_timeout_s)
         return self._observe(self._state(reply))
 
     def step(self, dq_mm) -> Observation:

@@ -23,7 +23,7 @@ import orjson
 PROTOCOL_VERSION = 1
 MAX_FRAME_BYTES = 64 * 1024
 HEADER = struct.Struct(">I")
-DEFAULT_PORT = 8765
+DEFAULT_PORT = 5555
 MAX_SEED = 2**63 - 1
 # limits are checked with this allowance for float round-off (q + dq - q != dq in floats)
 ROUNDOFF_MM = 1e-9

@@ -216,36 +216,39 @@ def newton(theta0, kj, th0, par, y_na, u, cscale, F, foam, max_iter, gtol, max_s
 
     Newton steps on the analytic Hessian (Levenberg shift if it is not positive
     definite), each joint's step clamped to ``max_step`` rad, backtracking on the
-    gradient norm (robust across cable slack and contact kinks).
+    energy (Armijo), so saddles of the contact energy are left, not converged to.
     """
     th = theta0.copy()
     n = th.shape[0]
-    _, g, H, contact = energy_terms(th, kj, th0, par, y_na, u, cscale, F, foam, True)
+    E, g, H, contact = energy_terms(th, kj, th0, par, y_na, u, cscale, F, foam, True)
     gn = np.max(np.abs(g))
     for it in range(max_iter):
         if gn < gtol:
             return th, it, True, contact
         shift = 0.0
-        for _ in range(30):
+        for _ in range(60):
             Hs = H.copy()
             for j in range(n):
                 Hs[j, j] += shift
             d, ok = _cholesky_solve(Hs, g)
             if ok:
                 break
-            shift = max(2.0 * shift, 1e-3 * np.max(np.abs(np.diag(H))) + 1e-9)
+            shift = max(4.0 * shift, 1e-3 * np.max(np.abs(np.diag(H))) + 1e-9)
         big = np.max(np.abs(d))
         if big > max_step:
             d *= max_step / big
+        slope = g @ d  # > 0: -d is a descent direction of E
         t = 1.0
-        for _ in range(12):
+        for _ in range(20):
             tn = th - t * d
-            _, gt, Ht, ct = energy_terms(tn, kj, th0, par, y_na, u, cscale, F, foam, True)
+            Et, gt, Ht, ct = energy_terms(tn, kj, th0, par, y_na, u, cscale, F, foam, True)
             gtn = np.max(np.abs(gt))
-            if gtn < gn or gtn < gtol:
+            # Armijo on the energy; near the minimum round-off hides the decrease, so a
+            # falling gradient with a flat energy is accepted too
+            if Et <= E - 1e-4 * t * slope or (gtn < gn and Et <= E + 1e-12 * (1.0 + abs(E))):
                 break
             t *= 0.5
-        th, g, H, gn, contact = tn, gt, Ht, gtn, ct
+        th, E, g, H, gn, contact = tn, Et, gt, Ht, gtn, ct
     return th, max_iter, gn < gtol, contact
 
 
@@ -267,10 +270,9 @@ def geometric_angles(q_mm: np.ndarray, n: int, gap_mm: float, r_mm: float) -> np
             + m * (gap_mm - gap_mm * np.cos(b / 2)) - abs(q[0])
         fb = m * (gap_mm - gap_mm * np.cos(b / 2) + 2 * s[1] * r_mm * np.sin(b / 2)) \
             + m * (gap_mm - gap_mm * np.cos(a / 2)) - abs(q[1])
-        jac = m * np.array([
-            [0.5 * gap_mm * np.sin(a / 2) + s[0] * r_mm * np.cos(a / 2), 0.5 * gap_mm * np.sin(b / 2)],
-            [0.5 * gap_mm * np.sin(a / 2), 0.5 * gap_mm * np.sin(b / 2) + s[1] * r_mm * np.cos(b / 2)],
-        ])
+        ga, gb = 0.5 * gap_mm * np.sin(a / 2), 0.5 * gap_mm * np.sin(b / 2)
+        jac = m * np.array([[ga + s[0] * r_mm * np.cos(a / 2), gb],
+                            [ga, gb + s[1] * r_mm * np.cos(b / 2)]])
         for ax in range(2):
             if s[ax] == 0.0:
                 jac[ax] = [1.0 if ax == 0 else 0.0, 1.0 if ax == 1 else 0.0]
@@ -329,18 +331,21 @@ class Chain:
 
     def solve(self, motor_mm: np.ndarray, forces_N: np.ndarray, foam: np.ndarray | None = None,
               cable_scale: np.ndarray | None = None, th0: np.ndarray | None = None,
-              theta_start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+              theta_start: np.ndarray | None = None,
+              kj: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Equilibrium for motor pulls (4,) mm and point loads (n+1, 3) N.
 
         Returns (points (n+1, 3) mm, contact force (3,) N of the foam on the chain) and
-        keeps the joint angles for the next warm start. Raises RuntimeError if Newton
-        does not converge (the previous solution is kept).
+        keeps the joint angles for the next warm start. ``kj``/``th0`` (n,) override the
+        joint springs for this solve (affine branches of a nonlinear material). Raises
+        RuntimeError if Newton does not converge (the previous solution is kept).
         """
         start = self.theta if theta_start is None else theta_start
         foam_arr = NO_FOAM if foam is None else foam
         scale = np.ones(N_CABLES) if cable_scale is None else cable_scale
         rest = np.zeros(self.n) if th0 is None else th0
-        theta, its, ok, contact = newton(start, self.kj, rest, self.par, self.y_na,
+        springs = self.kj if kj is None else kj
+        theta, its, ok, contact = newton(start, springs, rest, self.par, self.y_na,
                                 np.asarray(motor_mm, dtype=float), scale, forces_N, foam_arr,
                                 self.max_iter, self.gtol, self.max_step)
         self.iterations = int(its)

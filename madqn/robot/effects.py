@@ -36,7 +36,8 @@ class EffectsConfig:
 
     def __post_init__(self) -> None:
         if int(self.delay_steps) != self.delay_steps or self.delay_steps < 0:
-            raise ValueError(f"delay_steps must be a non-negative integer, got {self.delay_steps!r}")
+            raise ValueError(
+                f"delay_steps must be a non-negative integer, got {self.delay_steps!r}")
         for name in ("backlash_mm", "capstan_mu", "noise_mm", "bias_mm"):
             val = getattr(self, name)
             if not (np.isfinite(val) and val >= 0):

@@ -2,13 +2,14 @@
 
 Frame: robot base at the origin, straight along +z. The default gravity is +y: the robot
 lies horizontal and bending toward +y bends it downward (assumption; the paper gives no
-direction). The foam lies below the robot in that frame: its mean surface is the plane
-through ``foam_origin_mm`` with outward normal ``n`` (toward the robot), tangents ``u``
-along +x and ``v`` in the y-z plane; the height above that plane is
-``A cos(2 pi u / lambda) cos(2 pi v / lambda)`` and each disk presses it with a penalty
-``k_f * penetration``. The plane is tilted by ``foam_tilt_deg`` about x so that it faces
-the tip's workspace, which lets the tip (not the whole body) press the foam at the
-paper's targets (0, 8), (0, 16), (10, 16) mm and along y = 10 and 12 mm.
+direction). The foam lies under the robot: its mean surface is the plane through
+``foam.origin_mm`` with outward normal ``n`` (-y, up toward the robot; ``tilt_deg`` turns
+it about x), tangents ``u`` = +x and ``v`` (+z untilted); the surface height above that
+plane is ``A cos(2 pi u / lambda) cos(2 pi v / lambda)`` and each disk presses it with a
+penalty force ``k_f * penetration``. The default (mean surface at y = 9 mm, a peak under
+the tip of the straight-ish robot at z = 28 mm, A = 3 mm, lambda = 20 mm, k_f = 0.05 N/mm)
+puts the tip region in contact at the paper's targets (0, 8), (0, 16), (10, 16) mm and
+along y = 10 and 12 mm, where the tip crosses the foam's peaks and valleys.
 """
 
 from __future__ import annotations
@@ -48,9 +49,9 @@ class Foam:
 
     amplitude_mm: float = 3.0
     wavelength_mm: float = 20.0
-    k_N_per_mm: float = 0.15
-    origin_mm: tuple[float, float, float] = (0.0, 14.0, 22.0)
-    tilt_deg: float = 50.0
+    k_N_per_mm: float = 0.05
+    origin_mm: tuple[float, float, float] = (0.0, 9.0, 28.0)
+    tilt_deg: float = 0.0
     extent_mm: tuple[float, float] = (60.0, 60.0)
 
     def frame(self) -> np.ndarray:

@@ -35,5 +35,6 @@ def make(summaries: Mapping[str, Summary], out_dir: str | Path) -> list[Path]:
     if not dqn.empty:
         style.seed_band(ax, dqn, "episode_1", "reward", "single DQN", style.COLORS["dqn"])
     ax.set(xlabel="episode", ylabel="episode reward")
+    style.integer_x(ax)
     style.legend(ax, loc="lower right")
     return style.save(fig, out_dir, NAME)

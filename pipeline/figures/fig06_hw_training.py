@@ -36,7 +36,8 @@ def make(summaries: Mapping[str, Summary], out_dir: str | Path) -> list[Path]:
                         "episode_1", "rolling_mm", label, col)
     for ax in axes[:, 0]:
         ax.axhline(SUCCESS_BELOW_MM, color="0.4", linestyle=":", linewidth=0.8)
-        ax.set_yscale("log")
+        style.log_y(ax)
+        style.integer_x(ax)
     axes[0, 0].set(ylabel="final error (mm)", title="(a) error per episode")
     axes[1, 0].set(xlabel="episode", ylabel=f"rolling error, {ROLLING_EPISODES} ep. (mm)",
                    title="(b) rolling error")

@@ -64,5 +64,6 @@ def make(summaries: Mapping[str, Summary], out_dir: str | Path) -> list[Path]:
     axes[1, 0].axhline(SUCCESS_BELOW_MM, color="0.4", linestyle=":", linewidth=0.8)
     axes[1, 0].set(xlabel="episode", ylabel=f"rolling error, {ROLLING_EPISODES} ep. (mm)",
                    title="(b) rolling error")
+    style.integer_x(axes[1, 0])
     style.legend(axes[0, 0], loc="lower right")
     return style.save(fig, out_dir, NAME)

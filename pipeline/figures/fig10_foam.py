@@ -47,6 +47,7 @@ def make(summaries: Mapping[str, Summary], out_dir: str | Path) -> list[Path]:
                 style.seed_band(ax, eps.assign(trial=eps["episode"] + 1), "trial",
                                 "final_error_mm", label, style.COLORS[key])
         ax.set(title=f"(a) target ({target}) mm", xlabel="trial", ylabel="final error (mm)")
+        style.integer_x(ax)
     for j, line in enumerate(lines):
         curves = [(f"line/{line}/{key}", label, style.COLORS[key]) for key, label in LINE_CURVES]
         style.path_panel(axes[1, j], summary.steps, curves, f"(b) line {line}")

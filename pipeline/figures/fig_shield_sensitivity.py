@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from madqn.metrics import rms
 from pipeline.figures import style
-from pipeline.paper import track_rms_per_seed
+from pipeline.paper import track
 from pipeline.summaries import Summary
 
 NAME = "fig_shield_sensitivity"
@@ -17,8 +18,8 @@ NAME = "fig_shield_sensitivity"
 
 def sweep_table(steps: pd.DataFrame) -> pd.DataFrame:
     """Per (K_mm, beta): mean and std over seeds of the tracked-path RMS."""
-    per_seed = (steps.groupby(["K_mm", "beta"])[list(steps.columns)]
-                .apply(track_rms_per_seed).stack().rename("rms_mm").reset_index())
+    per_seed = (track(steps).groupby(["K_mm", "beta", "seed"])["error_mm"].apply(rms)
+                .rename("rms_mm").reset_index())
     return (per_seed.groupby(["K_mm", "beta"])["rms_mm"].agg(["mean", "std"])
             .fillna({"std": 0.0}).reset_index())
 

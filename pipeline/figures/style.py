@@ -20,6 +20,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import FormatStrFormatter, LogLocator, MaxNLocator, NullFormatter
 
 from pipeline.paper import track
 from pipeline.summaries import Summary
@@ -31,11 +32,10 @@ DOUBLE_IN = 7.16  # IEEE double column
 DPI = 200
 
 RC = {
-    "font.size": 8, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize": 7,
-    "xtick.labelsize": 7, "ytick.labelsize": 7, "lines.linewidth": 1.0,
+    "font.size": 8, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize": 7.5,
+    "xtick.labelsize": 8, "ytick.labelsize": 8, "lines.linewidth": 1.0,
     "axes.linewidth": 0.6, "legend.frameon": False, "axes.grid": True, "grid.alpha": 0.3,
     "grid.linewidth": 0.4, "pdf.fonttype": 42, "ps.fonttype": 42, "font.family": "DejaVu Sans",
-    "savefig.bbox": "tight", "savefig.pad_inches": 0.02,
 }
 
 # one colour per role, the same in every figure
@@ -45,7 +45,8 @@ COLORS = {
     "madqn_shield": "tab:blue", "madqn_no_shield": "tab:red", "force": "tab:purple",
     "contact": "0.85",
 }
-PALETTE = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
+PALETTE = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+           "tab:pink", "tab:olive", "tab:cyan"]
 
 
 def styled(make: Callable[..., list[Path]]) -> Callable[..., list[Path]]:
@@ -78,6 +79,9 @@ def save(fig: Figure, out_dir: str | Path, name: str) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     png, pdf = out / f"{name}.png", out / f"{name}.pdf"
+    # lay out once and freeze it: both files share the layout and it is not solved twice
+    fig.draw_without_rendering()
+    fig.set_layout_engine("none")
     fig.savefig(png, dpi=DPI, metadata={"Software": None})
     fig.savefig(pdf, metadata={"CreationDate": None, "ModDate": None})
     return [png, pdf]
@@ -150,3 +154,16 @@ def legend(ax: Axes, **kwargs: Any) -> None:
     """A legend only when something is labelled."""
     if ax.get_legend_handles_labels()[0]:
         ax.legend(**kwargs)
+
+
+def integer_x(ax: Axes) -> None:
+    """Integer ticks on x (episodes, trials)."""
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+def log_y(ax: Axes) -> None:
+    """Log y axis labelled at 1, 2 and 5 times powers of ten, in plain decimals."""
+    ax.set_yscale("log")
+    ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+    ax.yaxis.set_minor_formatter(NullFormatter())

@@ -139,9 +139,14 @@ def twin_effects(cfg: DictConfig) -> dict:
 
 
 def scene_kwargs(cfg: DictConfig, scene: str) -> dict:
-    kw: dict[str, Any] = {"gravity": tuple(cfg.scene.gravity)}
-    if scene == "foam":
-        kw.update(OmegaConf.to_container(cfg.scene.foam))
+    """Twin keyword arguments for a scene; empty config values keep the twin's defaults."""
+    kw: dict[str, Any] = {}
+    if cfg.scene.gravity is not None:
+        kw["gravity"] = tuple(cfg.scene.gravity)
+    if scene == "foam" and cfg.scene.foam:
+        from madqn.robot.scene import Foam
+
+        kw["foam"] = Foam(**OmegaConf.to_container(cfg.scene.foam))
     if scene == "rod":
         kw.update(OmegaConf.to_container(cfg.scene.rod))
     return kw

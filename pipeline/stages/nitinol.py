@@ -3,6 +3,7 @@ circle and square, shielded MADQN against KMOC."""
 
 from omegaconf import OmegaConf
 
+from madqn.robot import cc
 from madqn.run import run_trajectory, train
 from pipeline.stages.common import (StageContext, load_checkpoint, make_controller,
                                     make_plants, path_of, shield_on)
@@ -31,7 +32,9 @@ def compute(ctx: StageContext) -> dict:
     else:
         ctrl = make_controller(cfg.agent, n, ctx.seeds)
     plants = _plants(ctx, 0.0)
-    geometry = {"length_mm": plants[0].length_mm, "r_mm": plants[0].r_mm}
+    # KMOC's CC model of this robot: its nominal length and cable offset
+    geometry = {"length_mm": float(getattr(plants[0], "length_mm", cc.L_MM)),
+                "r_mm": float(plants[0].r_mm)}
     tags = dict(condition="train", controller=label, shield=False)
     ctx.add(train(ctrl, plants, list(c.target_mm), int(c.train_episodes), seeds=ctx.seeds,
                   recorder=ctx.recorder(source="nitinol", **tags)), **tags)

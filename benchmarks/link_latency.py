@@ -1,0 +1,134 @@
+"""Round-trip time of the hardware link on loopback, and its share of a 20 Hz control period.
+
+Starts ``python -m madqn.hardware.server`` (cc by default) on a free loopback port, then
+times ``--steps`` move + read round trips twice: raw protocol frames on a socket, and
+``RemotePlant.step`` (guard + round trip + Observation). One online learning step of the
+MADQN controller (2 stacked learners 2-180-180-180-4, batch 100, Adam) is timed too, and
+the share of the 50 ms period that link plus learning take is printed.
+
+    .venv/bin/python benchmarks/link_latency.py [--plant twin] [--steps 2000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from madqn.agents import make_controller
+from madqn.hardware import protocol as P
+from madqn.hardware.client import RemotePlant
+
+PERIOD_S = 0.05  # 20 Hz control (paper, Fig. 7)
+
+
+def start_server(plant: str) -> tuple[subprocess.Popen, int]:
+    proc = subprocess.Popen([sys.executable, "-m", "madqn.hardware.server", "--plant", plant,
+                             "--port", "0", "--log-level", "ERROR"], stdout=subprocess.PIPE,
+                            text=True)
+    line = proc.stdout.readline().strip()
+    if not line.startswith("listening on "):
+        proc.kill()
+        raise SystemExit(f"server did not start: {line!r}")
+    return proc, int(line.rsplit(":", 1)[1])
+
+
+def _recv(sock: socket.socket, n: int) -> bytes:
+    buf = bytearray()
+    while len(buf) < n:
+        chunk = sock.recv(n - len(buf))
+        if not chunk:
+            raise ConnectionError("server closed the connection")
+        buf += chunk
+    return bytes(buf)
+
+
+def raw_round_trips_s(port: int, steps: int) -> np.ndarray:
+    """Seconds per move + read reply over a bare socket, shape (steps,)."""
+    sock = socket.create_connection(("127.0.0.1", port), timeout=2.0)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+    def ask(msg: dict) -> dict:
+        sock.sendall(P.encode(msg))
+        return P.decode_body(_recv(sock, P.frame_length(_recv(sock, 4))))
+
+    ask(P.hello_request())
+    ask(P.home_request(reset=True, seed=0))
+    out = np.empty(steps)
+    for k in range(steps):
+        dq = [0.1, -0.1] if (k // 20) % 2 == 0 else [-0.1, 0.1]  # stay near straight
+        t0 = time.perf_counter()
+        reply = ask(P.move_request(dq))
+        out[k] = time.perf_counter() - t0
+        if reply["type"] != "read":
+            raise RuntimeError(f"unexpected reply {reply}")
+    sock.close()
+    return out
+
+
+def remote_steps_s(port: int, steps: int) -> np.ndarray:
+    """Seconds per ``RemotePlant.step``, shape (steps,)."""
+    plant = RemotePlant(port=port)
+    plant.reset(0)
+    out = np.empty(steps)
+    for k in range(steps):
+        dq = [0.1, -0.1] if (k // 20) % 2 == 0 else [-0.1, 0.1]
+        t0 = time.perf_counter()
+        plant.step(dq)
+        out[k] = time.perf_counter() - t0
+    plant.close()
+    return out
+
+
+def learning_steps_s(n: int) -> np.ndarray:
+    """Seconds per online learning step of MADQN (two stacked learners), shape (n,)."""
+    ctrl = make_controller("madqn", seed=0)
+    rng = np.random.default_rng(0)
+    active = np.ones(1, dtype=bool)
+    for _ in range(ctrl.cfg.batch_size + ctrl.cfg.learning_starts):
+        delta, nxt = rng.normal(0, 5, (1, 2)), rng.normal(0, 5, (1, 2))
+        ctrl.observe(delta, rng.integers(0, 4, (1, 2)), rng.normal(size=(1, 2)), nxt,
+                     np.zeros(1, dtype=bool), active)
+    ctrl.learn(active)  # first call allocates
+    out = np.empty(n)
+    for k in range(n):
+        t0 = time.perf_counter()
+        ctrl.learn(active)
+        out[k] = time.perf_counter() - t0
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plant", default="cc", help="served plant: cc, twin or nitinol")
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--learn-steps", type=int, default=200)
+    args = ap.parse_args()
+    proc, port = start_server(args.plant)
+    try:
+        raw = raw_round_trips_s(port, args.steps)
+        remote = remote_steps_s(port, args.steps)
+    finally:
+        proc.terminate()
+        proc.wait(5)
+    learn = learning_steps_s(args.learn_steps)
+
+    rows = [("link: move + read frames", raw), ("RemotePlant.step", remote),
+            ("MADQN learning step", learn)]
+    print(f"served plant: {args.plant}; {args.steps} steps; loopback, TCP_NODELAY")
+    print(f"{'what':<34}{'p50 ms':>10}{'p99 ms':>10}{'max ms':>10}")
+    for name, t in rows:
+        p50, p99 = np.percentile(t, [50, 99]) * 1e3
+        print(f"{name:<34}{p50:>10.3f}{p99:>10.3f}{t.max() * 1e3:>10.3f}")
+    for q in (50, 99):
+        share = (np.percentile(remote, q) + np.percentile(learn, q)) / PERIOD_S
+        print(f"share of the 50 ms period (step + learning, p{q}): {100 * share:.1f} %")
+    print(f"goal p99 link < 2 ms: {'met' if np.percentile(raw, 99) < 2e-3 else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()

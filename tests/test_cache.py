@@ -1,0 +1,122 @@
+"""The stage cache: hit/miss, atomic commit, crash safety, one computation under a lock."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from pipeline.cache import Cache, make_key, source_fingerprint
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _writer(calls: list):
+    def compute(tmp: Path) -> dict:
+        calls.append(1)
+        (tmp / "summary.parquet").write_bytes(b"data")
+        return {"meta": {"n": len(calls)}}
+
+    return compute
+
+
+def test_miss_then_hit(tmp_path):
+    cache, calls = Cache(tmp_path), []
+    e1 = cache.get_or_compute("s", "k1", _writer(calls))
+    e2 = cache.get_or_compute("s", "k1", _writer(calls))
+    assert len(calls) == 1 and e1.path == e2.path
+    assert e2.manifest["meta"] == {"n": 1} and e2.manifest["key"] == "k1"
+    assert (e2.path / "summary.parquet").read_bytes() == b"data"
+
+
+def test_force_recomputes(tmp_path):
+    cache, calls = Cache(tmp_path), []
+    cache.get_or_compute("s", "k", _writer(calls))
+    e = cache.get_or_compute("s", "k", _writer(calls), force=True)
+    assert len(calls) == 2 and e.manifest["meta"] == {"n": 2}
+
+
+def test_failed_compute_leaves_no_entry(tmp_path):
+    cache = Cache(tmp_path)
+
+    def boom(tmp):
+        (tmp / "half.bin").write_bytes(b"x")
+        raise RuntimeError("killed")
+
+    with pytest.raises(RuntimeError):
+        cache.get_or_compute("s", "k", boom)
+    assert cache.lookup("s", "k") is None
+    assert [p.name for p in (tmp_path / "s").iterdir() if not p.name.endswith(".lock")] == []
+
+
+def test_key_depends_on_everything():
+    base = dict(stage="a", config={"x": 1}, upstream={"u": "1"}, code="c", versions={"v": "1"})
+    k = make_key(**base)
+    assert make_key(**base) == k
+    for field, other in [("stage", "b"), ("config", {"x": 2}), ("upstream", {"u": "2"}),
+                         ("code", "d"), ("versions", {"v": "2"})]:
+        assert make_key(**{**base, field: other}) != k
+
+
+def test_fingerprint_is_stable():
+    assert source_fingerprint() == source_fingerprint()
+    assert source_fingerprint(("madqn",)) != source_fingerprint(("pipeline/stages",))
+
+
+SCRIPT = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    sys.path.insert(0, {root!r})
+    from pipeline.cache import Cache
+    def compute(tmp):
+        with open({log!r}, "a") as f:
+            f.write("start\\n")
+        (tmp / "a.bin").write_bytes(b"1")
+        time.sleep(float(sys.argv[1]))
+        (tmp / "b.bin").write_bytes(b"2")
+        return {{"meta": {{}}}}
+    Cache({cache!r}).get_or_compute("s", "key", compute)
+""")
+
+
+def _spawn(tmp_path, sleep_s):
+    script = tmp_path / "job.py"
+    script.write_text(SCRIPT.format(root=str(ROOT), log=str(tmp_path / "log.txt"),
+                                    cache=str(tmp_path / "cache")))
+    return subprocess.Popen([sys.executable, str(script), str(sleep_s)])
+
+
+def _wait_for_start(tmp_path, n=1, timeout_s=20.0):
+    t0 = time.time()
+    while time.time() - t0 < timeout_s:
+        log = tmp_path / "log.txt"
+        if log.exists() and log.read_text().count("start") >= n:
+            return
+        time.sleep(0.05)
+    raise AssertionError("job did not start")
+
+
+def test_killed_stage_leaves_no_entry_and_rerun_completes(tmp_path):
+    proc = _spawn(tmp_path, 30)
+    _wait_for_start(tmp_path)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    cache = Cache(tmp_path / "cache")
+    assert cache.lookup("s", "key") is None
+    rerun = _spawn(tmp_path, 0)
+    assert rerun.wait(timeout=60) == 0
+    entry = cache.lookup("s", "key")
+    assert entry is not None and (entry.path / "b.bin").exists()
+
+
+def test_concurrent_jobs_compute_a_key_once(tmp_path):
+    jobs = [_spawn(tmp_path, 1.0) for _ in range(3)]
+    assert all(j.wait(timeout=60) == 0 for j in jobs)
+    assert (tmp_path / "log.txt").read_text().count("start") == 1
+    manifest = json.loads((tmp_path / "cache" / "s" / "key" / "manifest.json").read_text())
+    assert manifest["key"] == "key"

@@ -1,0 +1,144 @@
+"""reproduce(), claims() and the results tables on synthetic summaries with known values."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+# the factory is shared with the figure tests (tests/ is on sys.path under pytest)
+from test_figures import synthetic_summaries
+
+from pipeline import paper, tables
+
+REPORTED = paper.load_reported()
+
+
+def _rows(summaries, deviations=()):
+    return paper.reproduce(summaries, REPORTED, deviations=list(deviations))
+
+
+def _row(rows: pd.DataFrame, experiment: str, condition: str, metric: str) -> pd.Series:
+    hit = rows[(rows.experiment == experiment) & (rows.condition == condition)
+               & (rows.metric == metric)]
+    assert len(hit) == 1, (experiment, condition, metric)
+    return hit.iloc[0]
+
+
+def _claim(table: pd.DataFrame, text: str) -> pd.Series:
+    hit = table[table["claim"].str.contains(text, regex=False)]
+    assert len(hit) == 1, text
+    return hit.iloc[0]
+
+
+@pytest.fixture(scope="module")
+def baseline():
+    summaries = synthetic_summaries()
+    rows = _rows(summaries)
+    return summaries, rows, paper.claims(summaries, rows)
+
+
+def test_reproduce_recovers_known_values(baseline):
+    _, rows, _ = baseline
+    assert _row(rows, "trajectory", "circle/shield", "rms").reproduced == pytest.approx(0.31)
+    assert _row(rows, "hw_train", "madqn", "rms_after_25").reproduced == pytest.approx(2.23)
+    assert _row(rows, "hw_train", "madqn", "rolling_error_after_100").reproduced == \
+        pytest.approx(0.25)
+    assert _row(rows, "payload", "point/30g", "rms").reproduced == pytest.approx(0.31)
+    assert _row(rows, "foam", "point/10,16/shield", "max_final_error").reproduced == \
+        pytest.approx(0.90)
+    assert _row(rows, "collision", "circle/rod", "max_error_contact_2").reproduced == \
+        pytest.approx(0.62)
+    # the lead-in (error 10 mm) is not part of the tracked path
+    assert _row(rows, "trajectory", "infinity/no_shield", "max").reproduced < 1.0
+    reduction = _row(rows, "trajectory", "circle", "shield_reduction_pct")
+    assert reduction.reproduced == pytest.approx(100 * (1 - 0.31 / 0.68))
+    assert _row(rows, "hw_train", "dqn/madqn", "train_time_ratio").reproduced == \
+        pytest.approx(200 / 60)
+    assert _row(rows, "hw_train", "dqn", "converged_within_100").reproduced == 0.0
+    assert set(rows["n_seeds"]) == {3}
+    assert not rows["experiment"].isin(["hyperparameters", "robot"]).any()
+
+
+def test_ci_brackets_the_seed_mean(baseline):
+    _, rows, _ = baseline
+    assert (rows.ci_low <= rows.reproduced + 1e-12).all()
+    assert (rows.reproduced <= rows.ci_high + 1e-12).all()
+    assert (rows.ci_low < rows.ci_high).sum() > len(rows) // 2  # seeds do differ
+
+
+def test_claims_hold_on_paper_like_data(baseline):
+    _, _, table = baseline
+    assert table["passed"].all(), table[~table["passed"]].to_string()
+    assert len(table) >= 20
+
+
+@pytest.mark.parametrize(("levels", "claim"), [
+    ({("trajectory", "square/shield"): 0.9}, "shielding lowers the square RMS"),
+    ({("foam", "line/y12/madqn_shield"): 0.9}, "beats kmoc: foam line y12"),
+    ({("nitinol", "circle/kmoc"): 0.3}, "MADQN beats KMOC: nitinol circle"),
+    ({("payload", "point/10g"): 0.4}, "payload point RMS < 0.35 mm at 10 g"),
+    ({("hw_train", "dqn"): 0.1}, "hw_train: MADQN converges"),
+    ({("sim_train", "dqn"): 0.1}, "sim_train: MADQN needs fewer steps"),
+    ({("trajectory", "infinity/shield"): 1.2}, "every shielded RMS < 1 mm"),
+])
+def test_claims_fail_when_the_data_contradicts_them(baseline, levels, claim):
+    summaries = synthetic_summaries(levels)
+    if claim.startswith("sim_train: MADQN needs fewer"):  # DQN arrives early: fewer steps
+        eps = summaries["sim_train"].episodes
+        eps.loc[eps.controller == "dqn", "steps"] = 20
+    table = paper.claims(summaries, baseline[1])  # these claims read the frames, not rows
+    assert not _claim(table, claim).passed
+
+
+def test_contact_claim_fails_and_missing_stage_is_not_passed(baseline):
+    summaries, rows, _ = baseline
+    steps = summaries["collision"].steps.copy()
+    steps.loc[steps.t_s == 150.0, "error_mm"] = 1.5
+    broken = {**summaries, "collision": paper.Summary(steps, summaries["collision"].episodes,
+                                                      summaries["collision"].meta)}
+    assert not _claim(paper.claims(broken, rows), "rod contact 1").passed
+    without = {k: v for k, v in summaries.items() if k != "collision"}
+    row = _claim(paper.claims(without, rows), "rod contact")
+    assert not row.passed and "not checked" in row.detail
+
+
+def test_factor_two_claim_and_deviations():
+    summaries = synthetic_summaries({("nitinol", "square/madqn"): 3 * 0.45})
+    rows = _rows(summaries)
+    factor = "within a factor of 2"
+    assert not _claim(paper.claims(summaries, rows), factor).passed
+    reason = "the twin's nitinol model is stiffer than the robot"
+    deviation = {"experiment": "nitinol", "condition": "square/madqn", "metric": "rms",
+                 "reason": reason}
+    rows = _rows(summaries, [deviation])
+    assert _row(rows, "nitinol", "square/madqn", "rms").deviation == reason
+    assert (rows["deviation"] != "").sum() == 1
+    row = _claim(paper.claims(summaries, rows), factor)
+    assert row.passed and reason in row.detail
+
+
+def test_deviation_files(tmp_path):
+    assert paper.load_deviations(tmp_path / "missing.yaml") == []
+    assert isinstance(paper.load_deviations(), list)
+    path = tmp_path / "dev.yaml"
+    path.write_text(yaml.safe_dump([{"experiment": "foam", "reason": "foam differs"}]))
+    devs = paper.load_deviations(path)
+    assert paper.deviation_reason(devs, "foam", "point/0,8/shield", "rms") == "foam differs"
+    assert paper.deviation_reason(devs, "payload", "point/0g", "rms") == ""
+
+
+def test_tables_are_written_and_parse_back(baseline, tmp_path):
+    _, rows, table = baseline
+    rows = rows.assign(deviation=np.where(rows.index == 0, "a listed reason", ""))
+    written = tables.write_tables(rows, table, tmp_path)
+    assert [p.name for p in written] == ["results.csv", "results.md", "results.tex"]
+    back = pd.read_csv(tmp_path / "results.csv", keep_default_na=False)
+    assert len(back) == len(rows) and list(back.columns) == paper.ROW_COLUMNS
+    assert back["reproduced"].astype(float).to_numpy() == pytest.approx(rows.reproduced, rel=1e-5)
+    md = (tmp_path / "results.md").read_text()
+    assert md.count("\n| ") >= len(rows) + len(table) and "a listed reason" in md
+    tex = (tmp_path / "results.tex").read_text()
+    assert tex.count(r"\toprule") == 2 and r"rms\_after\_25" in tex
+    assert tables.fmt(0.31234) == "0.312" and tables.fmt(float("nan")) == "-"
