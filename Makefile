@@ -27,9 +27,12 @@ lint: $(STAMP)
 figures: $(STAMP)
 	$(BIN)/python -m pipeline stage=all
 
+# the shield sensitivity grid as a Hydra multirun: one cached trajectory stage per point
 sweep: $(STAMP)
-	$(BIN)/python -m pipeline -m stage=sweep_point hydra/launcher=joblib shield.K_mm=0.5,1,2,4 shield.beta=0.05,0.1,0.2
+	$(BIN)/python -m pipeline -m stage=trajectory jobs=1 hydra/launcher=joblib \
+	  hydra.launcher.n_jobs=2 shield.K_mm=1,2,4 shield.beta=0.05,0.1,0.2
 
+# serve the twin over TCP, run the hardware stages against it, write data/recorded/
 record: $(STAMP)
 	$(BIN)/python -m pipeline.record_runs
 

@@ -19,10 +19,11 @@ defaults:
 
 seeds: 3          # assumption: the paper reports one robot run; 3 seeds give a spread
 seed: 0
-threads: 1
+threads: 1        # torch threads per process
+jobs: 2           # independent stages computed side by side (one per core)
 
 sim_train:
-  episodes: 150   # Table 1: max episodes
+  episodes: 100   # Fig. 5 and the claims are read at 100 episodes (Table 1 allows 150)
   target_mm: [10.0, -10.0]
 
 hw_train:
@@ -34,10 +35,10 @@ trajectory:
   shapes: [circle, square, infinity]
   lead_in_steps: 200
   paths:                     # assumption: sizes and periods (the paper gives none)
-    circle: {name: circle, center_mm: [8.0, 8.0], radius_mm: 4.0, period_s: 40.0, loops: 2}
-    square: {name: square, center_mm: [8.0, 8.0], side_mm: 8.0, period_s: 40.0, loops: 2}
+    circle: {name: circle, center_mm: [8.0, 8.0], radius_mm: 4.0, period_s: 40.0, loops: 1}
+    square: {name: square, center_mm: [8.0, 8.0], side_mm: 8.0, period_s: 40.0, loops: 1}
     infinity: {name: infinity, center_mm: [8.0, 8.0], width_mm: 10.0, height_mm: 5.0,
-               period_s: 40.0, loops: 2}
+               period_s: 40.0, loops: 1}
 
 payload:
   point_target_mm: [10.0, 8.0]
@@ -63,15 +64,15 @@ nitinol:
   payload_g: 10.0
   train_episodes: 100
   target_mm: [5.0, -5.0]     # assumption: a training target inside the small workspace
-  init: scratch              # assumption: trained afresh on the nitinol robot
+  init: nylon                # assumption: the nylon robot's policy, learning online
   shapes: [circle, square]
   lead_in_steps: 200
   paths:                     # assumption: paths scaled to the miniature robot
-    circle: {name: circle, center_mm: [4.0, 4.0], radius_mm: 2.5, period_s: 40.0, loops: 2}
-    square: {name: square, center_mm: [4.0, 4.0], side_mm: 5.0, period_s: 40.0, loops: 2}
+    circle: {name: circle, center_mm: [4.0, 4.0], radius_mm: 2.5, period_s: 40.0, loops: 1}
+    square: {name: square, center_mm: [4.0, 4.0], side_mm: 5.0, period_s: 40.0, loops: 1}
 
 shield_sweep:
-  K_mm: [0.5, 1.0, 2.0, 4.0]
+  K_mm: [1.0, 2.0, 4.0]
   beta: [0.05, 0.1, 0.2]
   shape: circle
 

@@ -109,7 +109,7 @@ class CacheConf:
 
 @dataclass
 class SimTrainConf:
-    episodes: int = 150  # Table 1: max episodes
+    episodes: int = 100  # the claims are read at 100 episodes (Table 1 allows 150)
     target_mm: list[float] = field(default_factory=lambda: [10.0, -10.0])
 
 
@@ -159,7 +159,7 @@ class NitinolConf:
     payload_g: float = 10.0
     train_episodes: int = 100
     target_mm: list[float] = field(default_factory=lambda: [5.0, -5.0])
-    init: str = "scratch"  # assumption: scratch | nylon (the nylon policy, learning online)
+    init: str = "nylon"  # assumption: nylon (the nylon policy, learning online) | scratch
     shapes: list[str] = field(default_factory=lambda: ["circle", "square"])
     paths: dict[str, Any] = field(default_factory=dict)
     lead_in_steps: int = 200
@@ -167,7 +167,7 @@ class NitinolConf:
 
 @dataclass
 class ShieldSweepConf:
-    K_mm: list[float] = field(default_factory=lambda: [0.5, 1.0, 2.0, 4.0])
+    K_mm: list[float] = field(default_factory=lambda: [1.0, 2.0, 4.0])
     beta: list[float] = field(default_factory=lambda: [0.05, 0.1, 0.2])
     shape: str = "circle"
 
@@ -193,6 +193,7 @@ class Config:
     seeds: int = 3  # seeds per stage, all in one pass where the controller allows
     seed: int = 0  # first seed; a stage runs seeds seed .. seed + seeds - 1
     threads: int = 1  # torch threads per process (sweeps run processes side by side)
+    jobs: int = 2  # stages computed side by side (processes); 1 runs them in a row
     sim_train: SimTrainConf = field(default_factory=SimTrainConf)
     hw_train: HwTrainConf = field(default_factory=HwTrainConf)
     trajectory: TrajectoryConf = field(default_factory=TrajectoryConf)

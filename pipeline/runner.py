@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import importlib
 import logging
+import multiprocessing as mp
 import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from types import ModuleType
 
 from omegaconf import DictConfig, OmegaConf
@@ -23,7 +25,7 @@ log = logging.getLogger("pipeline")
 
 # keys that never change a result: where a remote robot listens, how long to wait for it
 VOLATILE = ("plant.host", "plant.port", "plant.token", "plant.connect_timeout_s",
-            "plant.read_timeout_s", "cache", "threads", "stage", "hydra")
+            "plant.read_timeout_s", "cache", "threads", "jobs", "stage", "hydra")
 
 
 def stage_module(name: str) -> ModuleType:
@@ -59,15 +61,17 @@ class Resolver:
         self.code = cache_mod.source_fingerprint()
         self.versions = cache_mod.library_versions()
         self.entries: dict[str, cache_mod.Entry] = {}
+        self.keys: dict[str, str] = {}
 
-    def key(self, name: str) -> tuple[str, dict[str, cache_mod.Entry]]:
-        mod = stage_module(name)
-        ups = {u: self.ensure(u) for u in mod.upstream(self.cfg)}
-        extra = mod.key_extra(self.cfg) if hasattr(mod, "key_extra") else {}
-        config = dict(config_slice(self.cfg, mod.CONFIG), **extra)
-        key = cache_mod.make_key(name, config, {u: e.key for u, e in ups.items()},
-                                 self.code, self.versions)
-        return key, ups
+    def key(self, name: str) -> str:
+        """Cache key of a stage; pure (upstream keys are hashed, nothing is computed)."""
+        if name not in self.keys:
+            mod = stage_module(name)
+            extra = mod.key_extra(self.cfg) if hasattr(mod, "key_extra") else {}
+            config = dict(config_slice(self.cfg, mod.CONFIG), **extra)
+            ups = {u: self.key(u) for u in mod.upstream(self.cfg)}
+            self.keys[name] = cache_mod.make_key(name, config, ups, self.code, self.versions)
+        return self.keys[name]
 
     def ensure(self, name: str, force: bool = False) -> cache_mod.Entry:
         if name in self.entries and not force:
@@ -75,12 +79,13 @@ class Resolver:
         from pipeline.stages.common import StageContext
 
         mod = stage_module(name)
-        key, ups = self.key(name)
+        key = self.key(name)
         hit = None if force else self.cache.lookup(name, key)
         if hit is not None:
             log.info("[%s] cached %s", name, key)
             self.entries[name] = hit
             return hit
+        ups = {u: self.ensure(u) for u in mod.upstream(self.cfg)}
         log.info("[%s] computing %s", name, key)
         t0 = time.time()
 
@@ -97,6 +102,53 @@ class Resolver:
         self.entries[name] = entry
         return entry
 
+    def upstream_closure(self, name: str) -> list[str]:
+        """Every stage ``name`` depends on, upstream first (``name`` excluded)."""
+        order: list[str] = []
+
+        def visit(n: str) -> None:
+            for u in stage_module(n).upstream(self.cfg):
+                if u not in order:
+                    visit(u)
+                    order.append(u)
+
+        visit(name)
+        return order
+
+    def prefetch(self, name: str, jobs: int) -> None:
+        """Compute the missing upstream stages of ``name`` in ``jobs`` processes.
+
+        Stages whose inputs are ready run side by side (the training stages, then the
+        experiments that read the trained weights); each is an ordinary cached stage.
+        """
+        missing = [s for s in self.upstream_closure(name)
+                   if self.cache.lookup(s, self.key(s)) is None]
+        if jobs <= 1 or len(missing) <= 1:
+            return
+        deps = {s: {u for u in stage_module(s).upstream(self.cfg) if u in missing}
+                for s in missing}
+        done: set[str] = set()
+        running: dict = {}
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            while len(done) < len(missing):
+                for s in missing:
+                    if s not in done and s not in running.values() and deps[s] <= done:
+                        running[pool.submit(_compute_in_worker, self.cfg, s)] = s
+                finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    fut.result()  # re-raises a stage's error here
+                    done.add(running.pop(fut))
+
+
+def _compute_in_worker(cfg: DictConfig, name: str) -> str:
+    import torch
+
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    torch.set_num_threads(int(cfg.threads))
+    Resolver(cfg).ensure(name)
+    return name
+
 
 def run(cfg: DictConfig) -> cache_mod.Entry:
     """Run ``cfg.stage.name`` (and upstream stages as needed)."""
@@ -104,7 +156,9 @@ def run(cfg: DictConfig) -> cache_mod.Entry:
 
     torch.set_num_threads(int(cfg.threads))
     name = cfg.stage.name
-    entry = Resolver(cfg).ensure(name, force=bool(cfg.cache.force))
+    resolver = Resolver(cfg)
+    resolver.prefetch(name, int(cfg.jobs))
+    entry = resolver.ensure(name, force=bool(cfg.cache.force))
     mod = stage_module(name)
     if hasattr(mod, "publish"):
         for path in mod.publish(entry, cfg):

@@ -22,12 +22,12 @@ def _weights(ctrl, s):
     return ctrl.seed_state(s)["rows"]["params"]
 
 
-@pytest.mark.parametrize("cls", [MADQN, SingleDQN])
-def test_seeds_in_one_pass_equal_seeds_alone(cls):
-    together = cls(n_seeds=3, seed=[5, 6, 7])
+@pytest.mark.parametrize("cls, hyper", [(MADQN, {}), (SingleDQN, FAST)])
+def test_seeds_in_one_pass_equal_seeds_alone(cls, hyper):
+    together = cls(n_seeds=3, seed=[5, 6, 7], **hyper)
     res = _train(together)
     for s, seed in enumerate([5, 6, 7]):
-        alone = cls(n_seeds=1, seed=seed)
+        alone = cls(n_seeds=1, seed=seed, **hyper)
         res1 = _train(alone)
         cols = ["episode", "step", "chosen_pitch_mm", "chosen_yaw_mm", "tip_x_mm", "tip_y_mm"]
         mine = res.steps[res.steps.seed == seed][cols].reset_index(drop=True)
@@ -117,3 +117,17 @@ def test_train_entry_learns_and_explores():
     res = train(ctrl, [CCPlant()], TARGET, 1)
     assert len(res.episodes) == 1 and ctrl.epsilon[0] < 1.0
     assert not torch.equal(before, ctrl.seed_state(0)["rows"]["params"][0])
+
+
+@pytest.mark.slow
+def test_fig5_madqn_converges_and_beats_single_dqn():
+    """Paper Fig. 5 on the CC plant, 5 seeds in one pass, 100 episodes (about 10+ min)."""
+    finals, reached = {}, {}
+    for cls in (MADQN, SingleDQN):
+        ctrl = cls(n_seeds=5, seed=0)
+        res = train(ctrl, [CCPlant() for _ in range(5)], TARGET, 100, progress=False)
+        ep = res.episodes.pivot(index="episode", columns="seed", values="final_error_mm")
+        reached[cls.kind] = (ep < 0.35).any()  # an episode ended below 0.35 mm
+        finals[cls.kind] = ep.iloc[-10:].mean()  # episodes 91-100 per seed
+    assert reached["madqn"].sum() >= 3, reached
+    assert finals["dqn"].mean() > finals["madqn"].mean(), finals

@@ -39,7 +39,7 @@ def test_sim_train_outputs_and_cache_hit(make_cfg, tmp_path):
 
 def test_key_changes_only_with_what_a_stage_reads(make_cfg, tmp_path):
     def key(*extra):
-        return Resolver(make_cfg(*TINY, f"cache.dir={tmp_path}", *extra)).key("sim_train")[0]
+        return Resolver(make_cfg(*TINY, f"cache.dir={tmp_path}", *extra)).key("sim_train")
 
     k = key()
     assert key("trajectory.lead_in_steps=7") == k  # sim_train does not read it
@@ -47,6 +47,19 @@ def test_key_changes_only_with_what_a_stage_reads(make_cfg, tmp_path):
     assert key("sim_train.episodes=3") != k
     assert key("agent.lr=0.001") != k
     assert key("seeds=3") != k
+    assert key("jobs=1") == k
+
+
+def test_upstream_closure_and_keys_chain(make_cfg, tmp_path):
+    r = Resolver(make_cfg(f"cache.dir={tmp_path}"))
+    order = r.upstream_closure("all")
+    assert set(order) == {"sim_train", "hw_train", "trajectory", "payload", "foam", "collision",
+                          "nitinol", "shield_sweep"}
+    assert order.index("hw_train") < order.index("trajectory")
+    k = r.key("trajectory")
+    r2 = Resolver(make_cfg(f"cache.dir={tmp_path}", "hw_train.episodes=50"))
+    assert r2.key("trajectory") != k  # an upstream change reaches downstream keys
+    assert r2.key("sim_train") == r.key("sim_train")
 
 
 def test_canonical_frames_are_order_free():

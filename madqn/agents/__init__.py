@@ -13,5 +13,6 @@ __all__ = ["CONTROLLERS", "Controller", "DQNConfig", "KMOC", "MADQN", "SingleDQN
 def make_controller(name: str, **params) -> Controller:
     """Build a controller by kind: ``"madqn"``, ``"dqn"`` or ``"kmoc"``."""
     if name not in CONTROLLERS:
-        raise ValueError(f"unknown controller {name!r}; valid names: {', '.join(sorted(CONTROLLERS))}")
+        valid = ", ".join(sorted(CONTROLLERS))
+        raise ValueError(f"unknown controller {name!r}; valid names: {valid}")
     return CONTROLLERS[name](**params)

@@ -66,6 +66,7 @@ class Controller(ABC):
         delta_mm, next_delta_mm: ``(S, 2)``; idx: what ``act`` returned ``(S, 2)``;
         rewards: per-agent ``(S, 2)``; terminated: true episode ends ``(S,)``.
         """
+        return None
 
     def learn(self, active: np.ndarray) -> float | None:
         """One learning step for the active seeds; mean loss, or None if nothing learnt."""
@@ -121,8 +122,10 @@ class Controller(ABC):
         want = {k: v for k, v in want_init.items() if k != "seed"}
         if got != want:
             diff = sorted(k for k in set(got) | set(want) if got.get(k) != want.get(k))
+            saved = {k: got.get(k) for k in diff}
+            here = {k: want.get(k) for k in diff}
             raise ValueError(f"checkpoint does not fit this controller; differs in {diff}: "
-                             f"{ {k: got.get(k) for k in diff} } vs { {k: want.get(k) for k in diff} }")
+                             f"saved {saved}, this controller {here}")
 
     def save(self, path: str | os.PathLike) -> None:
         torch.save(self.state_dict(), path)

@@ -6,6 +6,10 @@ the base class guard runs first (a non-finite command is refused, a bend beyond 
 robot's limit is clamped), then one ``move`` request goes out and its ``read`` reply is
 the Observation. One round trip per control step.
 
+Every ``reset()`` first sends a ``scene`` request with the plant's ``payload_g``, ``scene``
+and ``scene_params`` (also the defaults, so a run never inherits a previous client's
+scene), then the ``home`` with reset that puts it in force.
+
 Failures are loud: a server that is gone or silent past ``read_timeout_s`` raises
 :class:`ConnectionError` naming host and port, and the connection is dropped; motion
 commands are never retried (a reply lost in flight leaves the robot state unknown, so
@@ -14,12 +18,19 @@ the next ``reset()`` reconnects and homes).
 
 from __future__ import annotations
 
+import logging
+import math
 import socket
 
 import numpy as np
 
 from madqn.hardware import protocol as P
 from madqn.plant import DT_S, Observation, Plant, PlantState
+
+log = logging.getLogger("madqn.hardware.client")
+# answers meaning "this server cannot set scenes"; servers older than the scene request
+# answer unknown_type
+NO_SCENES = ("unsupported", "unknown_type")
 
 
 class RemoteError(RuntimeError):
@@ -35,7 +46,16 @@ class RemotePlant(Plant):
     """A robot behind a TCP server. Cable radius and limits come from the server's hello.
 
     Timeouts: ``connect_timeout_s`` for the TCP connection, ``read_timeout_s`` for every
-    reply except to ``home``, which may drive the motors a long way (``home_timeout_s``).
+    reply except to ``home``, which may drive the motors a long way (``home_timeout_s``),
+    and to ``scene``, which may wait for an operator to set the scene up (``scene_timeout_s``).
+
+    Scene: ``payload_g`` (g at the tip), ``scene`` (``"free"``, ``"foam"`` or ``"rod"``) and
+    ``scene_params`` (JSON-able scene keyword arguments of the served plant, e.g.
+    ``rod_force_N``, ``rod_contacts_s``, ``gravity``, ``foam`` as a dict of Foam fields)
+    are sent before the home of every :meth:`reset`. If the server cannot set scenes
+    (``unsupported``) and the requested one is not the default (0 g, ``"free"``, no
+    params), :meth:`reset` raises :class:`RemoteError`; with ``scene_check=False`` it logs
+    a warning and goes on in whatever scene the robot is in.
 
     After :meth:`connect` (or the first :meth:`reset`), ``r_mm``, ``q_limit_mm``,
     ``max_bend_deg`` and ``max_step_mm`` are the served robot's; ``server_info`` holds the
@@ -46,7 +66,9 @@ class RemotePlant(Plant):
 
     def __init__(self, host: str = "127.0.0.1", port: int = P.DEFAULT_PORT,
                  token: str | None = None, connect_timeout_s: float = 2.0,
-                 read_timeout_s: float = 1.0, dt_s: float = DT_S, home_timeout_s: float = 30.0):
+                 read_timeout_s: float = 1.0, dt_s: float = DT_S, home_timeout_s: float = 30.0,
+                 payload_g: float = 0.0, scene: str = "free", scene_params: dict | None = None,
+                 scene_check: bool = True, scene_timeout_s: float = 300.0):
         super().__init__(dt_s=dt_s)
         self.host = str(host)
         self.port = int(port)
@@ -54,6 +76,19 @@ class RemotePlant(Plant):
         self.connect_timeout_s = float(connect_timeout_s)
         self.read_timeout_s = float(read_timeout_s)
         self.home_timeout_s = float(home_timeout_s)
+        self.scene_timeout_s = float(scene_timeout_s)
+        if not (math.isfinite(payload_g) and payload_g >= 0):
+            raise ValueError(f"payload_g must be finite and >= 0 g, got {payload_g!r}")
+        if scene not in P.SCENE_NAMES:
+            raise ValueError(f"unknown scene {scene!r}; valid names: {', '.join(P.SCENE_NAMES)}")
+        self.payload_g = float(payload_g)
+        self.scene = scene
+        self.scene_params = dict(scene_params or {})
+        try:  # refuse now what could not go over the wire at reset()
+            P.encode(P.scene_request(self.payload_g, self.scene, self.scene_params))
+        except TypeError as exc:
+            raise TypeError(f"scene_params must be JSON-able: {exc}") from None
+        self.scene_check = bool(scene_check)
         self.max_step_mm = np.inf
         self.server_info: dict | None = None
         self.last_reply: dict | None = None
@@ -160,8 +195,33 @@ class RemotePlant(Plant):
         local one with that seed.
         """
         self.connect()
+        self._set_scene()
         reply = self._read_request(P.home_request(reset=True, seed=seed), self.home_timeout_s)
         return self._observe(self._state(reply))
+
+    @property
+    def default_scene(self) -> bool:
+        """No payload, free space, no scene parameters: what a robot without scenes runs."""
+        return self.payload_g == 0.0 and self.scene == "free" and not self.scene_params
+
+    def _set_scene(self) -> None:
+        """Send the ``scene`` request; see the class docstring for ``unsupported``."""
+        try:
+            self._request(P.scene_request(self.payload_g, self.scene, self.scene_params),
+                          self.scene_timeout_s)
+        except RemoteError as exc:
+            if exc.code not in NO_SCENES:
+                raise
+            if self.default_scene:
+                return  # a robot that cannot set scenes is taken to be in the default one
+            want = (f"scene {self.scene!r} with payload {self.payload_g:g} g and params "
+                    f"{self.scene_params}")
+            if self.scene_check:
+                raise RemoteError("unsupported", f"the robot at {self.host}:{self.port} cannot "
+                                  f"set {want} ({exc}); set it up by hand and run with the "
+                                  "default scene, or pass scene_check=False", False) from None
+            log.warning("the robot at %s:%d cannot set %s (%s); going on in its own scene",
+                        self.host, self.port, want, exc)
 
     def home(self) -> Observation:
         """Drive the robot straight (q = 0); the clock goes on."""

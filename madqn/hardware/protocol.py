@@ -2,8 +2,9 @@
 
 A frame is a 4-byte big-endian unsigned length ``n`` followed by ``n`` bytes of a UTF-8
 JSON object with a string field ``"type"``; ``1 <= n <= MAX_FRAME_BYTES``. Requests go
-client -> server (``hello``, ``home``, ``move``, ``read``, ``stop``); every request gets
-exactly one reply (``hello``, ``read`` or ``error``), in order.
+client -> server (``hello``, ``home``, ``move``, ``read``, ``stop`` and the optional
+``scene``); every request gets exactly one reply (``hello``, ``read``, ``scene`` or
+``error``), in order.
 
 This module is pure: it encodes and decodes frames and validates message fields. It
 raises :class:`FrameError` for broken framing (the connection must be closed) and
@@ -15,7 +16,7 @@ from __future__ import annotations
 
 import math
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import orjson
@@ -28,8 +29,11 @@ MAX_SEED = 2**63 - 1
 # limits are checked with this allowance for float round-off (q + dq - q != dq in floats)
 ROUNDOFF_MM = 1e-9
 
-REQUEST_TYPES = ("hello", "home", "move", "read", "stop")
-REPLY_TYPES = ("hello", "read", "error")
+REQUEST_TYPES = ("hello", "home", "move", "read", "stop", "scene")
+REPLY_TYPES = ("hello", "read", "scene", "error")
+# scene names a ``scene`` request may carry (madqn.robot.scene.SCENES); a robot that cannot
+# model one of them answers ``unsupported``
+SCENE_NAMES = ("free", "foam", "rod")
 
 # error code -> does the server close the connection after sending it
 ERROR_CODES: dict[str, bool] = {
@@ -45,6 +49,8 @@ ERROR_CODES: dict[str, bool] = {
     "step_limit": False,  # increment over limits.max_step_mm on an axis
     "range_limit": False,  # the move would leave the cable disk limits.q_limit_mm
     "robot_fault": False,  # the robot driver raised; the robot was stopped
+    "unsupported": False,  # the robot cannot set up the requested scene (or any scene)
+    "bad_request": False,  # a scene request with invalid values, names or params keys
 }
 
 
@@ -133,7 +139,8 @@ def _optional(msg: dict, key: str, kind: type) -> Any:
 
 @dataclass(frozen=True)
 class Request:
-    """A validated request. ``dq_mm``/``clamp`` only for move; ``reset``/``seed`` for home."""
+    """A validated request. ``dq_mm``/``clamp`` only for move; ``reset``/``seed`` for home;
+    ``payload_g`` (g), ``scene`` and ``params`` (scene keyword arguments) for scene."""
 
     type: str
     version: int | None = None
@@ -143,6 +150,9 @@ class Request:
     clamp: bool = False
     reset: bool = False
     seed: int | None = None
+    payload_g: float = 0.0
+    scene: str = "free"
+    params: dict[str, Any] = field(default_factory=dict)
 
 
 def parse_request(msg: dict[str, Any]) -> Request:
@@ -166,7 +176,24 @@ def parse_request(msg: dict[str, Any]) -> Request:
         if seed is not None and not 0 <= seed <= MAX_SEED:
             raise MessageError("bad_field", f'"seed" must be in 0..2**63-1, got {seed}')
         return Request(kind, reset=bool(reset), seed=seed)
+    if kind == "scene":
+        return _parse_scene(msg)
     return Request(kind)
+
+
+def _parse_scene(msg: dict[str, Any]) -> Request:
+    """Types are ``bad_field``; a negative payload or an unknown scene name ``bad_request``."""
+    payload_g = 0.0 if msg.get("payload_g") is None else _number(msg, "payload_g")
+    if payload_g < 0:
+        raise MessageError("bad_request", f'"payload_g" must be >= 0 g, got {payload_g!r}')
+    scene = _optional(msg, "scene", str)
+    scene = "free" if scene is None else scene
+    if scene not in SCENE_NAMES:
+        raise MessageError("bad_request",
+                           f"unknown scene {scene!r}; valid names: {', '.join(SCENE_NAMES)}")
+    params = _optional(msg, "params", dict)
+    return Request("scene", payload_g=payload_g, scene=scene,
+                   params={} if params is None else params)
 
 
 # -- message builders (both sides use these, so field names live in one place) -----------
@@ -185,6 +212,18 @@ def move_request(dq_mm, clamp: bool = False) -> dict[str, Any]:
 
 def home_request(reset: bool = False, seed: int | None = None) -> dict[str, Any]:
     return {"type": "home", "reset": reset, "seed": seed}
+
+
+def scene_request(payload_g: float = 0.0, scene: str = "free",
+                  params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Ask for a payload (g), scene name and scene keyword arguments from the next reset."""
+    return {"type": "scene", "payload_g": float(payload_g), "scene": scene,
+            "params": {} if params is None else params}
+
+
+def scene_reply(payload_g: float, scene: str, params: dict[str, Any]) -> dict[str, Any]:
+    """Acknowledge a scene request: it takes effect at the next ``home`` with ``reset``."""
+    return {"type": "scene", "payload_g": float(payload_g), "scene": scene, "params": params}
 
 
 def error_reply(code: str, message: str) -> dict[str, Any]:

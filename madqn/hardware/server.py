@@ -1,7 +1,8 @@
 """Robot server of the hardware link: serves one :class:`Robot` over TCP (protocol v1).
 
 ``python -m madqn.hardware.server --plant twin --host 127.0.0.1 --port 0 [--token T]
-[key=value ...]`` serves a simulated plant; a lab serves its own hardware by writing a
+[key=value ...]`` serves a simulated plant (a client may change its payload and scene with
+a ``scene`` request; the key=value parameters stay); a lab serves its own hardware by writing a
 :class:`Robot` over its motor driver and tracker and passing it to :class:`RobotServer`
 (docs/hardware-protocol.md, "Writing a server for your robot").
 
@@ -30,7 +31,7 @@ import numpy as np
 import orjson
 
 from madqn.hardware import protocol as P
-from madqn.hardware.robot import MAX_STEP_MM, PlantRobot, Reading, Robot, clamp_to_disk
+from madqn.hardware.robot import MAX_STEP_MM, PlantRobot, Reading, Robot, as_foam, clamp_to_disk
 from madqn.plant import make_plant
 
 log = logging.getLogger("madqn.hardware.server")
@@ -242,6 +243,13 @@ class RobotServer:
     def _command(self, conn: _Conn, req: P.Request) -> dict:
         with self._robot_lock:
             try:
+                if req.type == "scene":
+                    # someone may be about to handle the robot: hold still until the next home
+                    self._stop_locked("scene change requested")
+                    self.robot.configure(req.payload_g, req.scene, req.params)
+                    log.info("%s: scene %r, payload %g g, params %s from the next reset",
+                             conn.peer, req.scene, req.payload_g, req.params)
+                    return P.scene_reply(req.payload_g, req.scene, req.params)
                 if req.type == "move":
                     self._check_move(np.array(req.dq_mm), req.clamp)
                     reading = self.robot.move(np.array(req.dq_mm))
@@ -351,7 +359,10 @@ def main(argv: list[str] | None = None) -> None:
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     if args.plant == "remote":
         raise SystemExit("--plant remote would serve a client; choose cc, twin or nitinol")
-    robot = PlantRobot(make_plant(args.plant, **_plant_params(args.params)), args.max_step_mm)
+    params = _plant_params(args.params)
+    if params.get("foam") is not None:  # a JSON object of Foam fields on the command line
+        params["foam"] = as_foam(params["foam"])
+    robot = PlantRobot(make_plant(args.plant, **params), args.max_step_mm, params)
     server = RobotServer(robot, args.host, args.port, args.token, args.watchdog_ms / 1000)
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):

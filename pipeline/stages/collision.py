@@ -1,8 +1,13 @@
 """Section IV-F / Fig. 11: the circle under two 2 N rod contacts at mid length."""
 
 from madqn.run import run_trajectory
-from pipeline.stages.common import (StageContext, load_checkpoint, make_plants, path_of,
-                                    shield_on)
+from pipeline.stages.common import (
+    StageContext,
+    load_checkpoint,
+    path_of,
+    scene_description,
+    shield_on,
+)
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "shield",
           "collision", "trajectory.lead_in_steps")
@@ -14,14 +19,14 @@ def upstream(cfg) -> list[str]:
 
 def compute(ctx: StageContext) -> dict:
     c, cfg = ctx.cfg.collision, ctx.cfg
-    label, n = cfg.agent.kind, len(ctx.seeds)
+    label = cfg.agent.kind
     contacts = [[float(a), float(b)] for a, b in c.contacts_s]
     ctx.meta.update(rod_contacts_s=contacts, rod_force_N=float(c.force_N))
     period = float(c.path.period_s)
     path = path_of(c.path, loops=float(c.duration_s) / period)
-    plants = make_plants(cfg, n, scene="rod", rod_force_N=float(c.force_N),
-                         rod_contacts_s=tuple(tuple(w) for w in contacts))
-    scene = plants[0].describe_scene() if hasattr(plants[0], "describe_scene") else None
+    rod = dict(rod_force_N=float(c.force_N), rod_contacts_s=tuple(tuple(w) for w in contacts))
+    plants = ctx.plants(scene="rod", **rod)
+    scene = scene_description(cfg, "rod", **rod)
     ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
     tags = dict(condition="circle/rod", controller=label, shield=True, trajectory="circle")
     res = run_trajectory(plants, ctrl, path, shield=shield_on(cfg), seeds=ctx.seeds,

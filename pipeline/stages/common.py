@@ -54,6 +54,7 @@ class StageContext:
     _steps: list = field(default_factory=list)
     _episodes: list = field(default_factory=list)
     _mcap: Any = None
+    _plants: list = field(default_factory=list)
 
     @property
     def seeds(self) -> list[int]:
@@ -71,6 +72,21 @@ class StageContext:
                           "meta": self.meta}, scene=scene)
         return TaggedRecorder(self._mcap, {"stage": self.name, **tags})
 
+    def plants(self, **condition) -> list[Plant]:
+        """One plant per seed for a condition (``make_plants`` keywords).
+
+        The previous condition's plants are closed first: a remote robot takes one
+        controlling client at a time.
+        """
+        self.close_plants()
+        self._plants = make_plants(self.cfg, len(self.seeds), **condition)
+        return self._plants
+
+    def close_plants(self) -> None:
+        for p in self._plants:
+            p.close()
+        self._plants = []
+
     def add(self, result: RunResult, **tags) -> RunResult:
         """Keep a run's frames, tagged with its condition columns."""
         tags = {"stage": self.name, **tags}
@@ -84,6 +100,7 @@ class StageContext:
 
     def finish(self, meta: dict | None) -> dict:
         """Write the frames and close the log; returns the manifest body."""
+        self.close_plants()
         if self._mcap is not None:
             self._mcap.close()
         self.meta.update(meta or {})
@@ -108,14 +125,27 @@ def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict 
 
     model: the simulated robot (``twin`` or ``nitinol``; default ``cfg.robot.model``).
     params: robot parameters (default ``cfg.robot.params``).
+    payload_g (g), scene and scene_params: the condition; a remote robot is asked for the
+    same payload and scene keyword arguments as a local one (nitinol: payload only), the
+    robot's own parameters stay the server's.
     """
     kind = cfg.plant.kind
+    model = model or cfg.robot.model
     if kind == "remote":
+        from dataclasses import asdict, is_dataclass
+
         if n != 1:
             raise ValueError("plant=remote drives one physical robot: run with seeds=1")
         p = cfg.plant
+        remote: dict[str, Any] = {"payload_g": float(payload_g)}
+        if model == "twin":
+            sp = {**scene_kwargs(cfg, scene), **scene_params}
+            if is_dataclass(sp.get("foam")):  # Foam goes over the wire as a dict of its fields
+                sp["foam"] = asdict(sp["foam"])
+            remote.update(scene=scene, scene_params=sp)
         return [make_plant("remote", host=p.host, port=p.port, token=p.token,
-                           connect_timeout_s=p.connect_timeout_s, read_timeout_s=p.read_timeout_s)]
+                           connect_timeout_s=p.connect_timeout_s, read_timeout_s=p.read_timeout_s,
+                           **remote)]
     if kind == "cc":
         if payload_g or scene != "free":
             log.warning("plant=cc models no loads: payload %s g and scene %r ignored", payload_g,
@@ -123,13 +153,21 @@ def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict 
         return [make_plant("cc") for _ in range(n)]
     if kind != "twin":
         raise ValueError(f"unknown plant kind {kind!r}; valid names: cc, remote, twin")
-    model = model or cfg.robot.model
     kw = dict(params if params is not None else OmegaConf.to_container(cfg.robot.params))
     kw.update(twin_effects(cfg) if model == "twin" else {})
     kw["payload_g"] = float(payload_g)
     if model == "twin":
         kw.update(scene=scene, **scene_kwargs(cfg, scene), **scene_params)
     return [make_plant(model, **kw) for _ in range(n)]
+
+
+def scene_description(cfg: DictConfig, scene: str, **scene_params) -> dict:
+    """The twin's JSON description of a scene (foam, rod) for the 3D view of the log."""
+    from madqn.robot.twin import TwinPlant
+
+    plant = TwinPlant(scene=scene, **scene_kwargs(cfg, scene), **scene_params)
+    plant.reset(seed=0)
+    return plant.describe_scene()
 
 
 def twin_effects(cfg: DictConfig) -> dict:

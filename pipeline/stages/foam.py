@@ -4,8 +4,14 @@ with shielded MADQN, unshielded MADQN and KMOC."""
 
 from madqn.run import run_episodes, run_trajectory
 from madqn.shield import OFF
-from pipeline.stages.common import (StageContext, load_checkpoint, make_controller,
-                                    make_plants, path_of, shield_on)
+from pipeline.stages.common import (
+    StageContext,
+    load_checkpoint,
+    make_controller,
+    path_of,
+    scene_description,
+    shield_on,
+)
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "baseline_kmoc",
           "shield", "foam", "trajectory.lead_in_steps")
@@ -18,15 +24,14 @@ def upstream(cfg) -> list[str]:
 def compute(ctx: StageContext) -> dict:
     c, cfg = ctx.cfg.foam, ctx.cfg
     label, n = cfg.agent.kind, len(ctx.seeds)
-    plants = make_plants(cfg, n, scene="foam")
-    scene = plants[0].describe_scene() if hasattr(plants[0], "describe_scene") else None
+    scene = scene_description(cfg, "foam")
     for x, y in c.points_mm:
         target = f"{x:g},{y:g}"
         for on in (True, False):
             ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
             tags = dict(condition=f"point/{target}/{'shield' if on else 'no_shield'}",
                         controller=label, shield=on, target=target)
-            res = run_episodes(make_plants(cfg, n, scene="foam"), ctrl, [x, y], int(c.repeats),
+            res = run_episodes(ctx.plants(scene="foam"), ctrl, [x, y], int(c.repeats),
                                shield=shield_on(cfg) if on else OFF, seeds=ctx.seeds,
                                recorder=ctx.recorder(scene=scene, **tags))
             ctx.add(res, **tags)
@@ -40,7 +45,7 @@ def compute(ctx: StageContext) -> dict:
             on = who.endswith("_shield") and not who.endswith("no_shield")
             tags = dict(condition=f"line/{name}/{who}", controller=who.split("_")[0],
                         shield=on, line=name)
-            res = run_trajectory(make_plants(cfg, n, scene="foam"), ctrl, path,
+            res = run_trajectory(ctx.plants(scene="foam"), ctrl, path,
                                  shield=shield_on(cfg) if on else OFF, seeds=ctx.seeds,
                                  lead_in_steps=int(cfg.trajectory.lead_in_steps),
                                  recorder=ctx.recorder(scene=scene, **tags))

@@ -1,7 +1,7 @@
 """Section IV-B / Fig. 6: off-policy training on the robot (the twin, or a remote robot)."""
 
 from madqn.run import train
-from pipeline.stages.common import StageContext, load_checkpoint, make_controller, make_plants
+from pipeline.stages.common import StageContext, load_checkpoint, make_controller
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "baseline_dqn",
           "hw_train")
@@ -23,7 +23,7 @@ def compute(ctx: StageContext) -> dict:
         else:
             ctrl = make_controller(agent, len(ctx.seeds), ctx.seeds)
         tags = dict(condition=label, controller=label, shield=False)
-        res = train(ctrl, make_plants(ctx.cfg, len(ctx.seeds)), list(c.target_mm),
+        res = train(ctrl, ctx.plants(), list(c.target_mm),
                     int(c.episodes), seeds=ctx.seeds, recorder=ctx.recorder(**tags))
         ctx.add(res, **tags)
         ctrl.save(ctx.workdir / f"{label}.pt")

@@ -5,8 +5,13 @@ from omegaconf import OmegaConf
 
 from madqn.robot import cc
 from madqn.run import run_trajectory, train
-from pipeline.stages.common import (StageContext, load_checkpoint, make_controller,
-                                    make_plants, path_of, shield_on)
+from pipeline.stages.common import (
+    StageContext,
+    load_checkpoint,
+    make_controller,
+    path_of,
+    shield_on,
+)
 
 CONFIG = ("seeds", "seed", "plant", "agent", "baseline_kmoc", "shield", "nitinol")
 INITS = ("scratch", "nylon")
@@ -20,7 +25,7 @@ def upstream(cfg) -> list[str]:
 
 def _plants(ctx: StageContext, payload_g: float):
     params = OmegaConf.to_container(ctx.cfg.nitinol.robot)
-    return make_plants(ctx.cfg, len(ctx.seeds), model="nitinol", params=params,
+    return ctx.plants(model="nitinol", params=params,
                        payload_g=payload_g)
 
 

@@ -2,8 +2,13 @@
 against KMOC. The robot was trained without payload; MADQN keeps learning online."""
 
 from madqn.run import run_episodes, run_trajectory
-from pipeline.stages.common import (StageContext, load_checkpoint, make_controller,
-                                    make_plants, path_of, shield_on)
+from pipeline.stages.common import (
+    StageContext,
+    load_checkpoint,
+    make_controller,
+    path_of,
+    shield_on,
+)
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "agent", "baseline_kmoc", "shield",
           "payload", "trajectory.paths", "trajectory.lead_in_steps")
@@ -20,7 +25,7 @@ def compute(ctx: StageContext) -> dict:
         ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
         tags = dict(condition=f"point/{grams:g}g", controller=label, shield=True,
                     payload_g=float(grams))
-        res = run_episodes(make_plants(cfg, n, payload_g=grams), ctrl, list(c.point_target_mm),
+        res = run_episodes(ctx.plants(payload_g=grams), ctrl, list(c.point_target_mm),
                            int(c.episodes), shield=shield_on(cfg), seeds=ctx.seeds,
                            recorder=ctx.recorder(**tags))
         ctx.add(res, **tags)
@@ -32,7 +37,7 @@ def compute(ctx: StageContext) -> dict:
                     else make_controller(cfg.baseline_kmoc, n, ctx.seeds))
             tags = dict(condition=f"{shape}/{who}", controller=who, shield=ctrl.discrete,
                         trajectory=shape, payload_g=grams)
-            res = run_trajectory(make_plants(cfg, n, payload_g=grams), ctrl, path,
+            res = run_trajectory(ctx.plants(payload_g=grams), ctrl, path,
                                  shield=shield_on(cfg), seeds=ctx.seeds,
                                  lead_in_steps=int(cfg.trajectory.lead_in_steps),
                                  recorder=ctx.recorder(**tags))

@@ -6,7 +6,7 @@ job); this stage runs it in one process so that `make figures` can draw it.
 
 from madqn.run import run_trajectory
 from madqn.shield import ShieldConfig
-from pipeline.stages.common import StageContext, load_checkpoint, make_plants, path_of, shield_on
+from pipeline.stages.common import StageContext, load_checkpoint, path_of, shield_on
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "agent", "shield", "shield_sweep",
           "trajectory")
@@ -18,7 +18,7 @@ def upstream(cfg) -> list[str]:
 
 def compute(ctx: StageContext) -> dict:
     c, cfg = ctx.cfg.shield_sweep, ctx.cfg
-    label, n = cfg.agent.kind, len(ctx.seeds)
+    label = cfg.agent.kind
     path = path_of(cfg.trajectory.paths[c.shape], loops=1)  # one loop per grid point
     base = shield_on(cfg)
     for K in c.K_mm:
@@ -27,7 +27,7 @@ def compute(ctx: StageContext) -> dict:
             ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
             tags = dict(condition=f"K={K:g}/beta={beta:g}", controller=label, shield=True,
                         trajectory=c.shape, K_mm=float(K), beta=float(beta))
-            res = run_trajectory(make_plants(cfg, n), ctrl, path, shield=shield, seeds=ctx.seeds,
+            res = run_trajectory(ctx.plants(), ctrl, path, shield=shield, seeds=ctx.seeds,
                                  lead_in_steps=int(cfg.trajectory.lead_in_steps),
                                  recorder=ctx.recorder(**tags))
             ctx.add(res, **tags)

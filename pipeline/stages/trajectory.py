@@ -5,8 +5,7 @@ Each condition starts from the hardware-trained weights and keeps learning onlin
 
 from madqn.run import run_trajectory
 from madqn.shield import OFF
-from pipeline.stages.common import (StageContext, load_checkpoint, make_plants, path_of,
-                                    shield_on)
+from pipeline.stages.common import StageContext, load_checkpoint, path_of, shield_on
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "agent", "shield", "trajectory")
 
@@ -24,7 +23,7 @@ def compute(ctx: StageContext) -> dict:
             ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
             tags = dict(condition=f"{shape}/{'shield' if on else 'no_shield'}",
                         controller=label, shield=on, trajectory=shape)
-            res = run_trajectory(make_plants(ctx.cfg, len(ctx.seeds)), ctrl, path,
+            res = run_trajectory(ctx.plants(), ctrl, path,
                                  shield=shield_on(ctx.cfg) if on else OFF,
                                  lead_in_steps=int(c.lead_in_steps), seeds=ctx.seeds,
                                  recorder=ctx.recorder(**tags))

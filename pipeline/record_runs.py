@@ -1,0 +1,84 @@
+"""``make record``: regenerate ``data/recorded/`` the way a lab records its robot.
+
+Serves the hardware twin (and the nitinol tube) over TCP with
+``python -m madqn.hardware.server``, runs every hardware stage against it with
+``plant=remote`` (one robot, so ``seeds=1``), and copies each stage's MCAP log to
+``data/recorded/<stage>.mcap``. The CC simulation stage has no robot; it is run locally
+and recorded too, so that ``source=recorded`` can draw every figure.
+
+    python -m pipeline.record_runs [--out data/recorded] [override ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import re
+import shutil
+import subprocess
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+
+from hydra import compose, initialize_config_dir
+
+from pipeline.cache import ROOT
+from pipeline.config import register
+from pipeline.runner import Resolver
+
+log = logging.getLogger("pipeline")
+NYLON_STAGES = ("hw_train", "trajectory", "payload", "foam", "collision", "shield_sweep")
+# recorded runs are one robot; smaller viz rate keeps the shipped files small
+DEFAULTS = ("seeds=1", "cache.dir=.cache/record")
+
+
+@contextmanager
+def served(plant: str):
+    """A robot server for ``plant`` on a free loopback port; yields the port."""
+    proc = subprocess.Popen([sys.executable, "-m", "madqn.hardware.server", "--plant", plant,
+                             "--host", "127.0.0.1", "--port", "0"], cwd=ROOT,
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        m = re.match(r"listening on ([\d.]+):(\d+)", line)
+        if not m:
+            raise RuntimeError(f"robot server for {plant!r} did not start: {line!r}")
+        log.info("serving the %s on %s:%s", plant, m.group(1), m.group(2))
+        yield int(m.group(2))
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+def record(stages: tuple[str, ...], overrides: list[str], out: Path) -> list[Path]:
+    register()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=overrides)
+    written = []
+    for stage in stages:
+        entry = Resolver(cfg).ensure(stage)
+        dest = out / f"{stage}.mcap"
+        shutil.copy(entry.path / "run.mcap", dest)
+        log.info("[%s] recorded -> %s", stage, dest)
+        written.append(dest)
+    return written
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="data/recorded", help="where the MCAP files go")
+    ap.add_argument("overrides", nargs="*", help="pipeline overrides, e.g. jobs=1")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    base = [*DEFAULTS, *args.overrides]
+    record(("sim_train",), base, out)
+    with served("twin") as port:
+        record(NYLON_STAGES, [*base, "plant=remote", f"plant.port={port}"], out)
+    with served("nitinol") as port:
+        record(("nitinol",), [*base, "plant=remote", f"plant.port={port}"], out)
+
+
+if __name__ == "__main__":
+    main()

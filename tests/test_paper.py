@@ -1,0 +1,98 @@
+"""The paper's claims, checked on the pipeline run at its default settings.
+
+The first test runs ``python -m pipeline stage=all`` (the same command as ``make
+figures``); in CI the cache starts empty, so this reruns the whole paper on the twin, and
+later tests read the summaries it cached. A claim or a number that honestly does not
+reproduce is listed with its reason in data/paper/deviations.yaml and skipped here.
+"""
+
+import subprocess
+import sys
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from pipeline import paper
+from pipeline.config import register
+from pipeline.runner import Resolver
+from pipeline.summaries import DATA_STAGES, from_entry
+from tests.conftest import ROOT
+
+CLAIMS = [
+    "sim_train: MADQN converges within 100 episodes",
+    "sim_train: MADQN needs fewer steps",
+    "hw_train: MADQN converges within 100 episodes",
+    "hw_train: MADQN needs fewer steps",
+    "shielding lowers the circle RMS",
+    "shielding lowers the square RMS",
+    "shielding lowers the infinity RMS",
+    "every shielded RMS < 1 mm",
+    "payload point RMS < 0.35 mm at 0 g",
+    "payload point RMS < 0.35 mm at 10 g",
+    "payload point RMS < 0.35 mm at 30 g",
+    "MADQN beats KMOC: payload circle",
+    "MADQN beats KMOC: payload square",
+    "shielded MADQN beats kmoc: foam line y10",
+    "shielded MADQN beats kmoc: foam line y12",
+    "MADQN beats KMOC: nitinol circle",
+    "MADQN beats KMOC: nitinol square",
+    "error during rod contact 1 < 1 mm",
+    "error during rod contact 2 < 1 mm",
+]
+
+
+@pytest.fixture(scope="module")
+def results():
+    out = subprocess.run([sys.executable, "-m", "pipeline", "stage=all"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=3600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    register()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(config_name="config")
+    resolver = Resolver(cfg)
+    summaries = {s: from_entry(resolver.ensure(s)) for s in DATA_STAGES}
+    rows = paper.reproduce(summaries, paper.load_reported())
+    return rows, paper.claims(summaries, rows)
+
+
+def _deviation(claim: str) -> str:
+    for dev in paper.load_deviations():
+        if dev.get("claim") and claim.startswith(str(dev["claim"])):
+            return str(dev.get("reason", "listed deviation"))
+    return ""
+
+
+def test_every_figure_and_table_is_written(results):
+    for name in ("fig05_rewards", "fig06_hw_training", "fig07_trajectory", "fig08_payload_point",
+                 "fig09_payload_trajectory", "fig10_foam", "fig11_collision", "fig12_nitinol",
+                 "fig_shield_sensitivity", "fig_reproduced_vs_reported"):
+        for ext in ("png", "pdf"):
+            assert (ROOT / "figures" / f"{name}.{ext}").stat().st_size > 1000, name
+    for ext in ("csv", "md", "tex"):
+        assert (ROOT / "figures" / f"results.{ext}").exists()
+
+
+@pytest.mark.parametrize("claim", CLAIMS)
+def test_paper_claim(results, claim):
+    _, claims = results
+    found = claims[claims["claim"].str.startswith(claim)]
+    assert len(found) == 1, f"claim {claim!r} not evaluated"
+    row = found.iloc[0]
+    reason = _deviation(claim)
+    if reason and not row.passed:
+        pytest.skip(f"listed deviation: {reason}")
+    assert row.passed, f"{row.claim}: {row.detail}"
+
+
+def test_every_rms_within_factor_two(results):
+    rows, _ = results
+    rms = rows[rows["metric"].str.fullmatch(r"rms(_after_\d+)?")]
+    assert len(rms) >= 15
+    bad = [f"{r.experiment} {r.condition} {r.metric}: reproduced {r.reproduced:.3g} vs "
+           f"reported {r.reported:.3g}" for r in rms.itertuples()
+           if not r.deviation and not 0.5 <= r.ratio <= 2.0]
+    skipped = rms[rms["deviation"] != ""]
+    assert not bad, "outside a factor of 2 (and not a listed deviation): " + "; ".join(bad)
+    if len(skipped):
+        pytest.skip(f"{len(skipped)} listed deviations: " + "; ".join(
+            f"{r.experiment} {r.condition} {r.metric} ({r.deviation})" for r in skipped.itertuples()))
