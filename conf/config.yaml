@@ -30,6 +30,7 @@ hw_train:
   episodes: 100
   target_mm: [10.0, -10.0]   # the text says (10, -10); the Fig. 6 caption says (10, 10)
   init: scratch              # assumption: hardware training starts from fresh weights
+  shield: true               # assumption: Algorithm 1 (the training loop) shields actions
 
 trajectory:
   shapes: [circle, square, infinity]

@@ -117,7 +117,7 @@ class Plant(ABC):
             return np.asarray(q_mm, dtype=float), False
         return np.asarray(q_mm, dtype=float) * (self.q_limit_mm / norm), True
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook, a no-op for simulated plants
         """Release resources (sockets, files); a no-op for simulated plants."""
 
     @property

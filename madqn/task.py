@@ -80,7 +80,8 @@ def _n_steps(duration_s: float, dt_s: float) -> int:
 
 def point(target_mm, duration_s: float = MAX_STEPS * DT_S, dt_s: float = DT_S) -> np.ndarray:
     """A fixed target held for ``duration_s``."""
-    return np.tile(np.asarray(target_mm, dtype=float).reshape(1, 2), (_n_steps(duration_s, dt_s), 1))
+    target = np.asarray(target_mm, dtype=float).reshape(1, 2)
+    return np.tile(target, (_n_steps(duration_s, dt_s), 1))
 
 
 def circle(center_mm=(8.0, 8.0), radius_mm: float = 5.0, period_s: float = 40.0,

@@ -118,6 +118,7 @@ class HwTrainConf:
     episodes: int = 100
     target_mm: list[float] = field(default_factory=lambda: [10.0, -10.0])
     init: str = "scratch"  # assumption: scratch | sim (start from the sim-trained weights)
+    shield: bool = True  # assumption: Algorithm 1 shields its training loop
 
 
 @dataclass

@@ -156,6 +156,8 @@ def deviation_reason(deviations: list[dict], experiment: str, condition: str, me
     """The reason of the first deviation matching the row ('' if none); a missing or
     ``*`` field matches anything."""
     for dev in deviations:
+        if "claim" in dev:  # a claim's deviation, not a number's
+            continue
         keys = {"experiment": experiment, "condition": condition, "metric": metric}
         if all(str(dev.get(k, "*")) in ("*", v) for k, v in keys.items()):
             return str(dev.get("reason", "deviation"))
@@ -440,9 +442,21 @@ def _factor_claim(rows: pd.DataFrame) -> Claim:
             bool(len(checked)) and outside.empty, "; ".join(detail))
 
 
-def claims(summaries: Mapping[str, Summary], rows: pd.DataFrame) -> pd.DataFrame:
-    """One row per claim of the paper: ``claim, passed, detail``. A claim whose data is
-    missing is reported as not passed, with the reason."""
+def claims(summaries: Mapping[str, Summary], rows: pd.DataFrame,
+           deviations: list[dict] | None = None) -> pd.DataFrame:
+    """One row per claim of the paper: ``claim, passed, detail, deviation``. A claim whose
+    data is missing is reported as not passed, with the reason."""
     found = [*_training_claims(summaries), *_evaluation_claims(summaries),
              *_contact_claims(summaries), _factor_claim(rows)]
-    return pd.DataFrame(found, columns=["claim", "passed", "detail"])
+    out = pd.DataFrame(found, columns=["claim", "passed", "detail"])
+    out["deviation"] = [claim_deviation(c, deviations) for c in out["claim"]]
+    return out
+
+
+def claim_deviation(claim: str, deviations: list[dict] | None = None) -> str:
+    """The reason a claim honestly does not hold, from entries ``{claim: <prefix>, reason}``
+    of ``deviations.yaml`` ('' if none)."""
+    for dev in load_deviations() if deviations is None else deviations:
+        if "claim" in dev and claim.startswith(str(dev["claim"])):
+            return str(dev.get("reason", "deviation"))
+    return ""

@@ -85,7 +85,7 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path) 
                 f"## Claims ({passed} of {len(claims)} hold)", "",
                 markdown_table(claims_display(claims)), "", "## Deviations", ""]
     md_parts += ([markdown_table(deviations[["experiment", "condition", "metric", "deviation"]])]
-                 if len(deviations) else ["None listed."])
+                 if len(deviations) else ["No number listed."])
     md.write_text("\n".join(md_parts) + "\n")
 
     tex.write_text("\n\n".join([

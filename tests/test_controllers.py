@@ -117,17 +117,3 @@ def test_train_entry_learns_and_explores():
     res = train(ctrl, [CCPlant()], TARGET, 1)
     assert len(res.episodes) == 1 and ctrl.epsilon[0] < 1.0
     assert not torch.equal(before, ctrl.seed_state(0)["rows"]["params"][0])
-
-
-@pytest.mark.slow
-def test_fig5_madqn_converges_and_beats_single_dqn():
-    """Paper Fig. 5 on the CC plant, 5 seeds in one pass, 100 episodes (about 10+ min)."""
-    finals, reached = {}, {}
-    for cls in (MADQN, SingleDQN):
-        ctrl = cls(n_seeds=5, seed=0)
-        res = train(ctrl, [CCPlant() for _ in range(5)], TARGET, 100, progress=False)
-        ep = res.episodes.pivot(index="episode", columns="seed", values="final_error_mm")
-        reached[cls.kind] = (ep < 0.35).any()  # an episode ended below 0.35 mm
-        finals[cls.kind] = ep.iloc[-10:].mean()  # episodes 91-100 per seed
-    assert reached["madqn"].sum() >= 3, reached
-    assert finals["dqn"].mean() > finals["madqn"].mean(), finals

@@ -55,13 +55,6 @@ def results():
     return rows, paper.claims(summaries, rows)
 
 
-def _deviation(claim: str) -> str:
-    for dev in paper.load_deviations():
-        if dev.get("claim") and claim.startswith(str(dev["claim"])):
-            return str(dev.get("reason", "listed deviation"))
-    return ""
-
-
 def test_every_figure_and_table_is_written(results):
     for name in ("fig05_rewards", "fig06_hw_training", "fig07_trajectory", "fig08_payload_point",
                  "fig09_payload_trajectory", "fig10_foam", "fig11_collision", "fig12_nitinol",
@@ -78,7 +71,7 @@ def test_paper_claim(results, claim):
     found = claims[claims["claim"].str.startswith(claim)]
     assert len(found) == 1, f"claim {claim!r} not evaluated"
     row = found.iloc[0]
-    reason = _deviation(claim)
+    reason = row.deviation
     if reason and not row.passed:
         pytest.skip(f"listed deviation: {reason}")
     assert row.passed, f"{row.claim}: {row.detail}"
@@ -95,4 +88,5 @@ def test_every_rms_within_factor_two(results):
     assert not bad, "outside a factor of 2 (and not a listed deviation): " + "; ".join(bad)
     if len(skipped):
         pytest.skip(f"{len(skipped)} listed deviations: " + "; ".join(
-            f"{r.experiment} {r.condition} {r.metric} ({r.deviation})" for r in skipped.itertuples()))
+            f"{r.experiment} {r.condition} {r.metric} ({r.deviation})"
+            for r in skipped.itertuples()))

@@ -18,7 +18,7 @@ def test_reward_eqs_1_2():
 def test_termination_hold_and_limit():
     t = task.Termination(n=2, max_steps=15)
     errs = np.array([0.1, 1.0])
-    for k in range(9):
+    for _ in range(9):
         term, trunc = t.update(errs)
         assert not term.any() and not trunc.any()
     term, trunc = t.update(errs)

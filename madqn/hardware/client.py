@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 import math
 import socket
+import time
 
 import numpy as np
 
@@ -103,7 +104,22 @@ class RemotePlant(Plant):
         return self._sock is not None
 
     def connect(self) -> dict:
-        """Open the connection and say hello (no motion); returns the hello reply."""
+        """Open the connection and say hello (no motion); returns the hello reply.
+
+        A server still releasing the previous controlling client answers ``busy`` for a
+        moment; hello moves nothing, so it is retried until ``connect_timeout_s``.
+        """
+        deadline = time.monotonic() + self.connect_timeout_s
+        while True:
+            try:
+                return self._connect_once()
+            except RemoteError as exc:
+                self.close()
+                if exc.code != "busy" or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.02)
+
+    def _connect_once(self) -> dict:
         if self._sock is not None:
             return self.server_info
         try:

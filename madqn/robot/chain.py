@@ -10,11 +10,14 @@ along the joint's bending direction, less the pivot's offset ``y_na`` (0 on the 
 Statics minimise, over the joint angles ``theta`` (n,) in rad,
 
     E = sum_j 1/2 k_j (theta_j - theta0_j)^2 + stops + sum_i 1/2 c_i k_c max(e_i, 0)^2
-        - sum_k F_k . p_k + sum_k 1/2 k_f max(pen_k, 0)^2                     [N mm]
+        - sum_k F_k . p_k + sum_k 1/2 k_f max(pen_k, 0)^2
+        + 1/2 k_r max(n . (c - p_d), 0)^2                                   [N mm]
 
 with cable stretch ``e_i = len_i(theta) - n g + u_i + e_0`` (motor pull ``u_i``,
-pretension stretch ``e_0``), constant point forces ``F_k`` (weights, payload, rod push)
-and a penalty contact of each disk with an egg-crate foam surface. The gradient uses
+pretension stretch ``e_0``), constant point forces ``F_k`` (weights, payload, a
+force-controlled rod push), a penalty contact of each disk with an egg-crate foam surface
+and one of disk ``d`` with a rigid flat-ended rod (the half-space behind the plane through
+``c`` with normal ``n``, the rod's push direction). The gradient uses
 ``dp_k/dtheta_j = w_j x (p_k - c_j)`` (joint axis ``w_j``, pivot ``c_j``); the Hessian
 adds the load stiffness ``w_j x (w_l x (p_k - c_l))`` for ``j <= l``, accumulated with
 suffix sums so one evaluation is O(n^2).
@@ -28,6 +31,8 @@ from numba import njit
 N_CABLES = 4
 # foam array rows: origin, tangent u, tangent v, outward normal, (amplitude mm, wavelength mm, k_f)
 FOAM_ROWS = 5
+# rod array rows: (k_r N/mm, disk index, unused), push direction n, plane point c (mm)
+ROD_ROWS = 3
 
 
 @njit(cache=True)
@@ -86,10 +91,11 @@ def _foam_pen(p, foam):
 
 
 @njit(cache=True)
-def energy_terms(theta, kj, th0, par, y_na, u, cscale, F, foam, want_hess):
-    """Energy (N mm), gradient (n,), Hessian (n, n) and contact force (3,) in N.
+def energy_terms(theta, kj, th0, par, y_na, u, cscale, F, foam, rod, want_hess):
+    """Energy (N mm), gradient (n,), Hessian (n, n) and foam contact force (3,) in N.
 
-    ``par`` = (gap, disk, r, k_stop, theta_stop, k_c, e_0); ``foam[4, 2] = k_f`` (0: no foam).
+    ``par`` = (gap, disk, r, k_stop, theta_stop, k_c, e_0); ``foam[4, 2] = k_f`` (0: no foam);
+    ``rod[0, 0] = k_r`` (0: no rod), see ``ROD_ROWS``.
     """
     n = theta.shape[0]
     gap, disk, r, kstop, thstop, kc, e0 = par[0], par[1], par[2], par[3], par[4], par[5], par[6]
@@ -144,6 +150,19 @@ def energy_terms(theta, kj, th0, par, y_na, u, cscale, F, foam, want_hess):
                         jac[j] = _cross(ax[j], pts[k] - piv[j])
                     a = jac @ gp
                     H += kf * (np.outer(a, a) + pen * (jac @ hp @ jac.T))
+    kr = rod[0, 0]
+    if kr > 0.0:  # flat rod: pen = n . (c - p_d) is linear in p_d; the Gauss-Newton term
+        # here, the curvature of p_d(theta) via the load stiffness of Ft below
+        kd = int(rod[0, 1])
+        pen = rod[1] @ (rod[2] - pts[kd])
+        if pen > 0.0:
+            E += 0.5 * kr * pen * pen
+            Ft[kd] += kr * pen * rod[1]
+            if want_hess:
+                a = np.zeros(n)
+                for j in range(kd):
+                    a[j] = _cross(ax[j], pts[kd] - piv[j]) @ rod[1]
+                H += kr * np.outer(a, a)
     # loads: g_j = -w_j . sum_{k>j} (p_k - c_j) x F_k ; Hessian via S_l = sum F_k (p_k - c_l)^T
     fsum = np.zeros(3)
     msum = np.zeros(3)
@@ -211,7 +230,7 @@ def _cholesky_solve(H, b):
 
 
 @njit(cache=True)
-def newton(theta0, kj, th0, par, y_na, u, cscale, F, foam, max_iter, gtol, max_step):
+def newton(theta0, kj, th0, par, y_na, u, cscale, F, foam, rod, max_iter, gtol, max_step):
     """Minimise the energy from ``theta0``; returns (theta, iterations, converged, contact).
 
     Newton steps on the analytic Hessian (Levenberg shift if it is not positive
@@ -220,7 +239,7 @@ def newton(theta0, kj, th0, par, y_na, u, cscale, F, foam, max_iter, gtol, max_s
     """
     th = theta0.copy()
     n = th.shape[0]
-    E, g, H, contact = energy_terms(th, kj, th0, par, y_na, u, cscale, F, foam, True)
+    E, g, H, contact = energy_terms(th, kj, th0, par, y_na, u, cscale, F, foam, rod, True)
     gn = np.max(np.abs(g))
     for it in range(max_iter):
         if gn < gtol:
@@ -241,7 +260,8 @@ def newton(theta0, kj, th0, par, y_na, u, cscale, F, foam, max_iter, gtol, max_s
         t = 1.0
         for _ in range(20):
             tn = th - t * d
-            Et, gt, Ht, ct = energy_terms(tn, kj, th0, par, y_na, u, cscale, F, foam, True)
+            Et, gt, Ht, ct = energy_terms(tn, kj, th0, par, y_na, u, cscale, F, foam, rod,
+                                            True)
             gtn = np.max(np.abs(gt))
             # Armijo on the energy; near the minimum round-off hides the decrease, so a
             # falling gradient with a flat energy is accepted too
@@ -293,6 +313,7 @@ def motor_pulls(q_mm: np.ndarray) -> np.ndarray:
 
 NO_FOAM = np.zeros((FOAM_ROWS, 3))
 NO_FOAM[4, 1] = 1.0  # a finite wavelength keeps the unused foam branch well defined
+NO_ROD = np.zeros((ROD_ROWS, 3))
 
 
 class Chain:
@@ -331,23 +352,25 @@ class Chain:
 
     def solve(self, motor_mm: np.ndarray, forces_N: np.ndarray, foam: np.ndarray | None = None,
               cable_scale: np.ndarray | None = None, th0: np.ndarray | None = None,
-              theta_start: np.ndarray | None = None,
-              kj: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+              theta_start: np.ndarray | None = None, kj: np.ndarray | None = None,
+              rod: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Equilibrium for motor pulls (4,) mm and point loads (n+1, 3) N.
 
-        Returns (points (n+1, 3) mm, contact force (3,) N of the foam on the chain) and
+        ``foam`` (FOAM_ROWS, 3) and ``rod`` (ROD_ROWS, 3) are the packed contacts (None:
+        none). Returns (points (n+1, 3) mm, contact force (3,) N of the foam on the chain) and
         keeps the joint angles for the next warm start. ``kj``/``th0`` (n,) override the
         joint springs for this solve (affine branches of a nonlinear material). Raises
         RuntimeError if Newton does not converge (the previous solution is kept).
         """
         start = self.theta if theta_start is None else theta_start
         foam_arr = NO_FOAM if foam is None else foam
+        rod_arr = NO_ROD if rod is None else rod
         scale = np.ones(N_CABLES) if cable_scale is None else cable_scale
         rest = np.zeros(self.n) if th0 is None else th0
         springs = self.kj if kj is None else kj
         theta, its, ok, contact = newton(start, springs, rest, self.par, self.y_na,
                                 np.asarray(motor_mm, dtype=float), scale, forces_N, foam_arr,
-                                self.max_iter, self.gtol, self.max_step)
+                                rod_arr, self.max_iter, self.gtol, self.max_step)
         self.iterations = int(its)
         if not ok or not np.all(np.isfinite(theta)):
             raise RuntimeError(

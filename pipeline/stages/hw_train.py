@@ -1,10 +1,15 @@
-"""Section IV-B / Fig. 6: off-policy training on the robot (the twin, or a remote robot)."""
+"""Section IV-B / Fig. 6: off-policy training on the robot (the twin, or a remote robot).
+
+Algorithm 1, the paper's training loop, shields the chosen actions; only the simulation
+training is said to run without the shield. ``hw_train.shield=false`` trains unshielded.
+"""
 
 from madqn.run import train
-from pipeline.stages.common import StageContext, load_checkpoint, make_controller
+from madqn.shield import OFF
+from pipeline.stages.common import StageContext, load_checkpoint, make_controller, shield_on
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "baseline_dqn",
-          "hw_train")
+          "shield", "hw_train")
 INITS = ("scratch", "sim")
 
 
@@ -22,9 +27,10 @@ def compute(ctx: StageContext) -> dict:
             ctrl = load_checkpoint(ctx.upstream["sim_train"], label)
         else:
             ctrl = make_controller(agent, len(ctx.seeds), ctx.seeds)
-        tags = dict(condition=label, controller=label, shield=False)
-        res = train(ctrl, ctx.plants(), list(c.target_mm),
-                    int(c.episodes), seeds=ctx.seeds, recorder=ctx.recorder(**tags))
+        tags = dict(condition=label, controller=label, shield=bool(c.shield))
+        res = train(ctrl, ctx.plants(), list(c.target_mm), int(c.episodes),
+                    shield=shield_on(ctx.cfg) if c.shield else OFF, seeds=ctx.seeds,
+                    recorder=ctx.recorder(**tags))
         ctx.add(res, **tags)
         ctrl.save(ctx.workdir / f"{label}.pt")
     return {"target_mm": list(c.target_mm), "init": c.init}
