@@ -11,23 +11,29 @@ from madqn.robot.twin import TwinPlant
 KJ, GAP, DISK, R = 63.6, 30.0 / 16 - 0.8, 0.8, 3.25
 
 
-def _setup(foam: bool):
+def _setup(contact: str):
     rng = np.random.default_rng(3)
     par = np.array([GAP, DISK, R, 20 * KJ, np.deg2rad(15), 30.0, 1.0 / 30.0])
     F = np.zeros((17, 3))
     F[1:] = rng.normal(0, 0.05, (16, 3))
     F[16] += (0, 0.294, 0)
-    fa = Foam(origin_mm=(0.0, 2.0, 25.0), k_N_per_mm=0.2).array() if foam else chain.NO_FOAM
+    fa = (Foam(origin_mm=(0.0, 2.0, 25.0), k_N_per_mm=0.2).array() if contact == "foam"
+          else chain.NO_FOAM)
     theta = rng.uniform(-0.2, 0.2, 16)
     theta[3] = 0.3  # beyond the soft stop
     u = chain.motor_pulls(np.array([1.5, -0.7]))
-    return theta, par, u, F, fa
+    rod = chain.NO_ROD.copy()
+    if contact == "rod":  # disk 8 pressed 0.3 mm into a rod pushing along an oblique n
+        n = np.array([-1.0, -0.5, 0.2]) / np.linalg.norm([-1.0, -0.5, 0.2])
+        p8 = chain.kinematics(theta, GAP, DISK, np.zeros(16))[0][8]
+        rod[0, :2], rod[1], rod[2] = (20.0, 8), n, p8 + 0.3 * n
+    return theta, par, u, F, fa, rod
 
 
-@pytest.mark.parametrize("foam", [False, True])
-def test_gradient_and_hessian_match_finite_differences(foam):
-    theta, par, u, F, fa = _setup(foam)
-    args = (np.full(16, KJ), np.zeros(16), par, np.zeros(16), u, np.full(4, 0.9), F, fa)
+@pytest.mark.parametrize("contact", ["none", "foam", "rod"])
+def test_gradient_and_hessian_match_finite_differences(contact):
+    theta, par, u, F, fa, rod = _setup(contact)
+    args = (np.full(16, KJ), np.zeros(16), par, np.zeros(16), u, np.full(4, 0.9), F, fa, rod)
     _, g, H, _ = chain.energy_terms(theta, args[0], *args[1:], True)
     eps = 1e-6
     g_fd, H_fd = np.zeros(16), np.zeros((16, 16))
@@ -109,7 +115,8 @@ def test_payload_deflects_along_gravity():
 
 
 def test_rod_push_gives_commanded_force_and_moves_tip():
-    pl = TwinPlant(scene="rod", effects=False, rod_contacts_s=((0.5, 2.0),), rod_force_N=2.0)
+    pl = TwinPlant(scene="rod", effects=False, rod_contacts_s=((0.5, 2.0),), rod_force_N=2.0,
+                   rod_mode="force")
     pl.reset()
     q = np.array([2.0, 0.0])
     pl.step(q)

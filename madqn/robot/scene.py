@@ -232,7 +232,8 @@ class RodObstacle:
         if idx >= 0 and idx != self.window:  # a new window: the plane starts just touching
             self.normal, self.touch = n, np.array(disk_before_mm, dtype=float)
             self.held, self.held_frac = self.touch.copy(), 0.0
-        if phase != "off" and frac > self.held_frac:  # also when the ramp ends between steps
+        if phase != "off" and frac > self.held_frac + 1e-9:  # short of the depth: the ramp
+            # is on, or its end fell between two steps
             phase = "advance"
         self.window, self.phase, self.frac = idx, phase, frac
         if phase == "off":

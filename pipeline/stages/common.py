@@ -101,6 +101,9 @@ class StageContext:
     def finish(self, meta: dict | None) -> dict:
         """Write the frames and close the log; returns the manifest body."""
         self.close_plants()
+        if meta and self._mcap is not None:
+            raise ValueError(f"stage {self.name} returned meta {sorted(meta)} after its log "
+                             "was opened; set ctx.meta before the first recorder() call")
         if self._mcap is not None:
             self._mcap.close()
         self.meta.update(meta or {})

@@ -25,6 +25,7 @@ def compute(ctx: StageContext) -> dict:
     c, cfg = ctx.cfg.foam, ctx.cfg
     label, n = cfg.agent.kind, len(ctx.seeds)
     scene = scene_description(cfg, "foam")
+    ctx.meta["scene"] = scene
     for x, y in c.points_mm:
         target = f"{x:g},{y:g}"
         for on in (True, False):
@@ -50,4 +51,4 @@ def compute(ctx: StageContext) -> dict:
                                  lead_in_steps=int(cfg.trajectory.lead_in_steps),
                                  recorder=ctx.recorder(scene=scene, **tags))
             ctx.add(res, **tags)
-    return {"scene": scene or {}}
+    return {}

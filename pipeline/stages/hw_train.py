@@ -21,6 +21,7 @@ def upstream(cfg) -> list[str]:
 
 def compute(ctx: StageContext) -> dict:
     c = ctx.cfg.hw_train
+    ctx.meta.update(target_mm=list(c.target_mm), init=c.init)
     for agent in (ctx.cfg.agent, ctx.cfg.baseline_dqn):
         label = agent.kind
         if c.init == "sim":
@@ -33,4 +34,4 @@ def compute(ctx: StageContext) -> dict:
                     recorder=ctx.recorder(**tags))
         ctx.add(res, **tags)
         ctrl.save(ctx.workdir / f"{label}.pt")
-    return {"target_mm": list(c.target_mm), "init": c.init}
+    return {}

@@ -40,6 +40,7 @@ def compute(ctx: StageContext) -> dict:
     # KMOC's CC model of this robot: its nominal length and cable offset
     geometry = {"length_mm": float(getattr(plants[0], "length_mm", cc.L_MM)),
                 "r_mm": float(plants[0].r_mm)}
+    ctx.meta["geometry"] = geometry
     tags = dict(condition="train", controller=label, shield=False)
     ctx.add(train(ctrl, plants, list(c.target_mm), int(c.train_episodes), seeds=ctx.seeds,
                   recorder=ctx.recorder(source="nitinol", **tags)), **tags)
@@ -55,7 +56,7 @@ def compute(ctx: StageContext) -> dict:
                                  shield=shield_on(cfg), seeds=ctx.seeds,
                                  lead_in_steps=int(c.lead_in_steps), recorder=ctx.recorder(**tags))
             ctx.add(res, **tags)
-    return {"geometry": geometry}
+    return {}
 
 
 def load_checkpoint_from(ctx: StageContext, label: str):

@@ -21,6 +21,7 @@ def upstream(cfg) -> list[str]:
 def compute(ctx: StageContext) -> dict:
     c, cfg = ctx.cfg.payload, ctx.cfg
     label, n = cfg.agent.kind, len(ctx.seeds)
+    ctx.meta["point_target_mm"] = list(c.point_target_mm)
     for grams in c.payloads_g:
         ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
         tags = dict(condition=f"point/{grams:g}g", controller=label, shield=True,
@@ -42,4 +43,4 @@ def compute(ctx: StageContext) -> dict:
                                  lead_in_steps=int(cfg.trajectory.lead_in_steps),
                                  recorder=ctx.recorder(**tags))
             ctx.add(res, **tags)
-    return {"point_target_mm": list(c.point_target_mm)}
+    return {}

@@ -13,6 +13,7 @@ def upstream(cfg) -> list[str]:
 
 def compute(ctx: StageContext) -> dict:
     c = ctx.cfg.sim_train
+    ctx.meta["target_mm"] = list(c.target_mm)
     for agent in (ctx.cfg.agent, ctx.cfg.baseline_dqn):
         label = agent.kind
         ctrl = make_controller(agent, len(ctx.seeds), ctx.seeds)
@@ -24,4 +25,4 @@ def compute(ctx: StageContext) -> dict:
                     recorder=ctx.recorder(source="cc", **tags))
         ctx.add(res, **tags)
         ctrl.save(ctx.workdir / f"{label}.pt")
-    return {"target_mm": list(c.target_mm)}
+    return {}
