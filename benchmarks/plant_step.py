@@ -22,7 +22,9 @@ CASES = {
     "twin free": ("twin", {}),
     "twin 30 g": ("twin", {"payload_g": 30.0}),
     "twin foam": ("twin", {"scene": "foam"}),
-    "twin rod": ("twin", {"scene": "rod", "rod_contacts_s": ((0.0, 1e9),)}),
+    "twin rod": ("twin", {"scene": "rod", "rod_contacts_s": ((0.0, 1e9),)}),  # held rod
+    "twin rod force": ("twin", {"scene": "rod", "rod_mode": "force",
+                                "rod_contacts_s": ((0.0, 1e9),)}),
     "nitinol": ("nitinol", {}),
 }
 
@@ -48,9 +50,9 @@ def median_step_us(name: str, params: dict, n_steps: int = 2000) -> float:
 def main() -> None:
     torch.set_num_threads(1)
     results = {label: median_step_us(name, params) for label, (name, params) in CASES.items()}
-    print(f"{'plant':<12} {'median step (us)':>17} {'x cc':>8}")
+    print(f"{'plant':<15} {'median step (us)':>17} {'x cc':>8}")
     for label, us in results.items():
-        print(f"{label:<12} {us:17.1f} {us / results['cc']:8.1f}")
+        print(f"{label:<15} {us:17.1f} {us / results['cc']:8.1f}")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ from madqn.plant import Plant
 MAX_STEP_MM = 0.2  # largest action of the task (ACTIONS_MM), per axis per step
 # scene keyword arguments a scene request may set, where the plant's constructor takes them
 SCENE_PARAMS = ("payload_from_s", "gravity", "rod_force_N", "rod_contacts_s", "rod_dirs",
-                "rod_ramp_s", "foam")
+                "rod_ramp_s", "rod_mode", "rod_k_N_per_mm", "foam")
 
 
 @dataclass
