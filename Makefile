@@ -1,6 +1,6 @@
 # Everything a user needs: `make figures` and `make test` work on a fresh machine.
 SHELL := /bin/bash
-PY ?= python3.11
+PY ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed

@@ -4,7 +4,8 @@ An entry holds ``run.mcap``, ``summary.parquet`` (per-step frame), ``episodes.pa
 checkpoints and ``manifest.json``. It is built in a temporary sibling directory and
 renamed into place only when complete, so a stage killed at any moment leaves no entry.
 A per-key file lock makes concurrent sweep jobs compute a key once: the second job waits
-and then finds the entry.
+and then finds the entry. The MCAP log of a stage that fails is kept beside the entries
+as ``<key>.failed.mcap``.
 """
 
 from __future__ import annotations
@@ -115,6 +116,11 @@ class Cache:
                     final.rename(trash)
                     shutil.rmtree(trash, ignore_errors=True)
                 tmp.rename(final)
+            except BaseException:
+                # keep the log of a failed run (e.g. a robot lost mid-run) for inspection
+                if (tmp / "run.mcap").exists():
+                    (tmp / "run.mcap").replace(final.parent / f"{key}.failed.mcap")
+                raise
             finally:
                 if tmp.exists():
                     shutil.rmtree(tmp, ignore_errors=True)

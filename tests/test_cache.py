@@ -54,6 +54,19 @@ def test_failed_compute_leaves_no_entry(tmp_path):
     assert [p.name for p in (tmp_path / "s").iterdir() if not p.name.endswith(".lock")] == []
 
 
+def test_failed_stage_keeps_its_log(tmp_path):
+    cache = Cache(tmp_path)
+
+    def lost_robot(tmp):
+        (tmp / "run.mcap").write_bytes(b"partial log")
+        raise ConnectionError("robot server gone")
+
+    with pytest.raises(ConnectionError):
+        cache.get_or_compute("s", "k", lost_robot)
+    assert cache.lookup("s", "k") is None
+    assert (tmp_path / "s" / "k.failed.mcap").read_bytes() == b"partial log"
+
+
 def test_key_depends_on_everything():
     base = dict(stage="a", config={"x": 1}, upstream={"u": "1"}, code="c", versions={"v": "1"})
     k = make_key(**base)

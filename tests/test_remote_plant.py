@@ -179,3 +179,28 @@ def test_server_killed_under_the_client_raises_within_the_timeout(served, sig):
             remote.step([0.1, 0.05])
     finally:
         remote.close()
+
+
+@pytest.mark.parametrize("served", ["twin"], indirect=True)
+def test_server_killed_mid_run_leaves_a_readable_log(served, tmp_path):
+    """A recorded remote run whose server dies: a clear error, and the MCAP so far reads."""
+    from madqn.agents import KMOC
+    from madqn.record import McapRecorder, read_steps
+    from madqn.run import run_trajectory
+
+    proc, port = served
+    remote = RemotePlant(port=port, read_timeout_s=0.5)
+    log = tmp_path / "run.mcap"
+
+    class KillAfter(McapRecorder):
+        def on_step(self, row, obs=None):
+            super().on_step(row, obs)
+            if row["step"] == 40:
+                os.kill(proc.pid, signal.SIGKILL)
+
+    with pytest.raises(ConnectionError, match=f"127.0.0.1:{port}"):
+        with KillAfter(log, {"stage": "trajectory"}, source="remote") as rec:
+            run_trajectory([remote], KMOC(), circle(), recorder=rec, lead_in_steps=0)
+    remote.close()
+    steps = read_steps(log)
+    assert 40 <= len(steps) <= 42 and steps["step"].iloc[-1] >= 40

@@ -9,8 +9,8 @@ from pipeline.stages.common import (
     shield_on,
 )
 
-CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "shield",
-          "collision", "trajectory.lead_in_steps")
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "scene.rod", "agent",
+          "shield", "collision", "trajectory.lead_in_steps")
 
 
 def upstream(cfg) -> list[str]:

@@ -13,8 +13,8 @@ from pipeline.stages.common import (
     shield_on,
 )
 
-CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "baseline_kmoc",
-          "shield", "foam", "trajectory.lead_in_steps")
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "scene.foam", "agent",
+          "baseline_kmoc", "shield", "foam", "trajectory.lead_in_steps")
 
 
 def upstream(cfg) -> list[str]:

@@ -8,7 +8,7 @@ from madqn.run import train
 from madqn.shield import OFF
 from pipeline.stages.common import StageContext, load_checkpoint, make_controller, shield_on
 
-CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene", "agent", "baseline_dqn",
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "agent", "baseline_dqn",
           "shield", "hw_train")
 INITS = ("scratch", "sim")
 

@@ -10,8 +10,8 @@ from pipeline.stages.common import (
     shield_on,
 )
 
-CONFIG = ("seeds", "seed", "robot", "plant", "effects", "agent", "baseline_kmoc", "shield",
-          "payload", "trajectory.paths", "trajectory.lead_in_steps")
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "agent", "baseline_kmoc",
+          "shield", "payload", "trajectory.paths", "trajectory.lead_in_steps")
 
 
 def upstream(cfg) -> list[str]:

@@ -8,8 +8,8 @@ from madqn.run import run_trajectory
 from madqn.shield import ShieldConfig
 from pipeline.stages.common import StageContext, load_checkpoint, path_of, shield_on
 
-CONFIG = ("seeds", "seed", "robot", "plant", "effects", "agent", "shield", "shield_sweep",
-          "trajectory")
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "agent", "shield",
+          "shield_sweep", "trajectory")
 
 
 def upstream(cfg) -> list[str]:

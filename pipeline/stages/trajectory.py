@@ -7,7 +7,8 @@ from madqn.run import run_trajectory
 from madqn.shield import OFF
 from pipeline.stages.common import StageContext, load_checkpoint, path_of, shield_on
 
-CONFIG = ("seeds", "seed", "robot", "plant", "effects", "agent", "shield", "trajectory")
+CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "agent", "shield",
+          "trajectory")
 
 
 def upstream(cfg) -> list[str]:
