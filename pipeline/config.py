@@ -105,6 +105,7 @@ class SourceConf:
 class CacheConf:
     dir: str = ".cache"
     force: bool = False  # recompute the requested stage even if cached
+    viz_every: int = 5  # /tf and /scene every this many steps in the logs (0: none)
 
 
 @dataclass

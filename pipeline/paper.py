@@ -9,6 +9,7 @@ the frames.
 
 from __future__ import annotations
 
+import fnmatch
 import logging
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
@@ -153,13 +154,13 @@ def load_deviations(path: str | Path = DEVIATIONS_PATH) -> list[dict]:
 
 
 def deviation_reason(deviations: list[dict], experiment: str, condition: str, metric: str) -> str:
-    """The reason of the first deviation matching the row ('' if none); a missing or
-    ``*`` field matches anything."""
+    """The reason of the first deviation matching the row ('' if none); fields are
+    shell-style patterns (``point/*``), and a missing field matches anything."""
     for dev in deviations:
         if "claim" in dev:  # a claim's deviation, not a number's
             continue
         keys = {"experiment": experiment, "condition": condition, "metric": metric}
-        if all(str(dev.get(k, "*")) in ("*", v) for k, v in keys.items()):
+        if all(fnmatch.fnmatchcase(v, str(dev.get(k, "*"))) for k, v in keys.items()):
             return str(dev.get("reason", "deviation"))
     return ""
 

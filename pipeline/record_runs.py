@@ -28,8 +28,8 @@ from pipeline.runner import Resolver
 
 log = logging.getLogger("pipeline")
 NYLON_STAGES = ("hw_train", "trajectory", "payload", "foam", "collision", "shield_sweep")
-# recorded runs are one robot; smaller viz rate keeps the shipped files small
-DEFAULTS = ("seeds=1", "cache.dir=.cache/record")
+# one robot; the 3D view at a tenth of the usual rate keeps the shipped files small
+DEFAULTS = ("seeds=1", "cache.dir=.cache/record", "cache.viz_every=50")
 
 
 @contextmanager
@@ -55,8 +55,9 @@ def record(stages: tuple[str, ...], overrides: list[str], out: Path) -> list[Pat
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
         cfg = compose(config_name="config", overrides=overrides)
     written = []
+    resolver = Resolver(cfg)
     for stage in stages:
-        entry = Resolver(cfg).ensure(stage)
+        entry = resolver.ensure(stage)
         dest = out / f"{stage}.mcap"
         shutil.copy(entry.path / "run.mcap", dest)
         log.info("[%s] recorded -> %s", stage, dest)

@@ -55,10 +55,11 @@ def config_slice(cfg: DictConfig, keys: tuple[str, ...]) -> dict:
 class Resolver:
     """Computes stage entries for one configuration, memoised within the process."""
 
-    def __init__(self, cfg: DictConfig):
+    def __init__(self, cfg: DictConfig, code: str | None = None):
         self.cfg = cfg
         self.cache = cache_mod.Cache(cfg.cache.dir)
-        self.code = cache_mod.source_fingerprint()
+        # workers get the parent's fingerprint: one run, one set of keys
+        self.code = code or cache_mod.source_fingerprint()
         self.versions = cache_mod.library_versions()
         self.entries: dict[str, cache_mod.Entry] = {}
         self.keys: dict[str, str] = {}
@@ -134,19 +135,19 @@ class Resolver:
             while len(done) < len(missing):
                 for s in missing:
                     if s not in done and s not in running.values() and deps[s] <= done:
-                        running[pool.submit(_compute_in_worker, self.cfg, s)] = s
+                        running[pool.submit(_compute_in_worker, self.cfg, s, self.code)] = s
                 finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for fut in finished:
                     fut.result()  # re-raises a stage's error here
                     done.add(running.pop(fut))
 
 
-def _compute_in_worker(cfg: DictConfig, name: str) -> str:
+def _compute_in_worker(cfg: DictConfig, name: str, code: str) -> str:
     import torch
 
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     torch.set_num_threads(int(cfg.threads))
-    Resolver(cfg).ensure(name)
+    Resolver(cfg, code=code).ensure(name)
     return name
 
 

@@ -60,7 +60,7 @@ def test_upstream_closure_and_keys_chain(make_cfg, tmp_path):
     r2 = Resolver(make_cfg(f"cache.dir={tmp_path}", "hw_train.episodes=50"))
     assert r2.key("trajectory") != k  # an upstream change reaches downstream keys
     assert r2.key("sim_train") == r.key("sim_train")
-    r3 = Resolver(make_cfg(f"cache.dir={tmp_path}", "+scene.rod.rod_ramp_s=3.0"))
+    r3 = Resolver(make_cfg(f"cache.dir={tmp_path}", "scene.rod.rod_ramp_s=3.0"))
     assert r3.key("collision") != r.key("collision")  # the rod is the collision stage's
     assert r3.key("trajectory") == k and r3.key("hw_train") == r.key("hw_train")
     r4 = Resolver(make_cfg(f"cache.dir={tmp_path}", "scene.gravity=[0,0,1]"))

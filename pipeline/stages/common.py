@@ -69,7 +69,8 @@ class StageContext:
             self._mcap = McapRecorder(
                 self.workdir / "run.mcap", source=source or plant_source(self.cfg),
                 metadata={"config": self.config, "cache_key": self.key, "stage": self.name,
-                          "meta": self.meta}, scene=scene)
+                          "meta": self.meta}, scene=scene,
+                viz_every=int(self.cfg.cache.viz_every))
         return TaggedRecorder(self._mcap, {"stage": self.name, **tags})
 
     def plants(self, **condition) -> list[Plant]:
