@@ -161,7 +161,7 @@ def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict 
     kw.update(twin_effects(cfg) if model == "twin" else {})
     kw["payload_g"] = float(payload_g)
     if model == "twin":
-        kw.update(scene=scene, **scene_kwargs(cfg, scene), **scene_params)
+        kw.update({"scene": scene, **scene_kwargs(cfg, scene), **scene_params})
     return [make_plant(model, **kw) for _ in range(n)]
 
 
@@ -169,7 +169,7 @@ def scene_description(cfg: DictConfig, scene: str, **scene_params) -> dict:
     """The twin's JSON description of a scene (foam, rod) for the 3D view of the log."""
     from madqn.robot.twin import TwinPlant
 
-    plant = TwinPlant(scene=scene, **scene_kwargs(cfg, scene), **scene_params)
+    plant = TwinPlant(**{"scene": scene, **scene_kwargs(cfg, scene), **scene_params})
     plant.reset(seed=0)
     return plant.describe_scene()
 
