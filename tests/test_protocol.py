@@ -122,6 +122,7 @@ def test_random_bytes_never_crash_the_decoder(data):
         msg = P.decode(data)
     except P.FrameError:
         return
+    assert isinstance(msg, dict) and "type" in msg  # anything else is a FrameError
     try:
         P.parse_request(msg)
     except P.MessageError:
