@@ -110,3 +110,53 @@ def test_row_runs_and_masked_runs_equal_one_learner_at_a_time():
             ref_opt.step(g, np.arange(4) == k)
     assert torch.equal(net.flat, ref.flat) and torch.equal(opt.exp_avg_sq, ref_opt.exp_avg_sq)
     assert opt.steps.tolist() == [2, 2, 3, 2]
+
+
+def _aten_adam_step(opt: StackedAdam, grad: torch.Tensor, mask: np.ndarray) -> None:
+    """The previous StackedAdam.step, nine aten operations per row run: the oracle."""
+    n, (b1, b2) = opt.n, opt.betas
+    opt.steps += torch.from_numpy(mask.astype(np.int64))
+    t = opt.steps.to(torch.float64)
+    step_size = (opt.lr / (1.0 - b1**t)).to(torch.float32).view(n, 1)
+    bc2_sqrt = torch.sqrt(1.0 - b2**t).to(torch.float32).view(n, 1)
+    p, ea, eas = (x.view(n, -1) for x in (opt.params, opt.exp_avg, opt.exp_avg_sq))
+    g = grad.view(n, -1)
+    for lo, hi in row_runs(mask):
+        r = slice(lo, hi)
+        ea[r].lerp_(g[r], 1 - b1)
+        eas[r].mul_(b2).addcmul_(g[r], g[r], value=1 - b2)
+        denom = torch.sqrt(eas[r]).div_(bc2_sqrt[r]).add_(opt.eps)
+        p[r].sub_(torch.mul(ea[r], step_size[r]).div_(denom))
+
+
+@pytest.mark.parametrize("eps", [1e-8, 0.0])
+def test_fused_adam_gives_the_bits_of_the_aten_operations(eps):
+    # gradients over 30 decades, so moments go subnormal (the skipped square roots)
+    n, p = 5, 3001
+    rng = np.random.default_rng(4)
+    mine, ref = (StackedAdam(torch.from_numpy(rng.normal(size=n * p).astype(np.float32)), n,
+                             eps=eps) for _ in range(2))
+    ref.params.copy_(mine.params)
+    saw_subnormal = False
+    for i in range(40):
+        scale = 10.0 ** rng.uniform(-30, 0, size=n * p)
+        g = torch.from_numpy((rng.normal(size=n * p) * scale).astype(np.float32))
+        g[rng.random(n * p) < 0.3] = 0.0  # dead units: their v decays geometrically
+        mask = rng.random(n) < 0.8 if i % 3 else np.ones(n, bool)
+        mine.step(g, mask)
+        _aten_adam_step(ref, g, mask)
+        v = mine.exp_avg_sq.numpy()
+        saw_subnormal |= bool(((v > 0) & (v < np.finfo(np.float32).tiny)).any())
+    assert saw_subnormal
+    for a, b in ((mine.params, ref.params), (mine.exp_avg, ref.exp_avg),
+                 (mine.exp_avg_sq, ref.exp_avg_sq)):
+        assert torch.equal(a.view(torch.int32), b.view(torch.int32))
+    assert torch.equal(mine.steps, ref.steps)
+
+
+def test_nan_gradients_propagate_as_in_aten():
+    opt = StackedAdam(torch.zeros(8), 2)
+    g = torch.zeros(8)
+    g[3] = float("nan")
+    opt.step(g)
+    assert torch.isnan(opt.params[3]) and torch.isfinite(opt.params[torch.arange(8) != 3]).all()

@@ -13,7 +13,9 @@ learner ``k``'s gradient is computed from its own slice only, and stacking more 
 
 :class:`StackedAdam` is Adam with the arithmetic of ``torch.optim.Adam``, a step count
 per learner and a per-learner mask: a learner left out of an update keeps its weights,
-moments and step count bit for bit.
+moments and step count bit for bit. Its element-wise work is two compiled passes (moments;
+the step) around aten's square root: the same roundings, in the same order, as the nine
+aten operations it replaces, which the memory bus made the update's second cost.
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from collections.abc import Sequence
 
 import numpy as np
 import torch
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 # aten's ReLU backward (what autograd runs for nn.ReLU), with an output buffer
 _relu_backward = torch.ops.aten.threshold_backward.grad_input
@@ -145,6 +150,62 @@ def row_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
+@intrinsic
+def _fma32(typingctx, a, b, c):
+    """``a * b + c`` rounded once (LLVM's ``fma.f32``): aten's vectorised lerp and addcmul
+    fuse these products, so the fused Adam must too to give the same bits."""
+    sig = types.float32(types.float32, types.float32, types.float32)
+
+    def codegen(context, builder, signature, args):
+        f32 = ir.FloatType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [f32], ir.FunctionType(f32, [f32] * 3))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(cache=True, error_model="numpy")  # IEEE division: x/0 is inf or NaN, as in aten
+def _adam_moments(g, m, v, rows, w1, b2, c2, v_min, sqrt_in):
+    """Pass 1 over learner rows ``rows``: ``m = lerp(m, g, w1)``, ``v = b2 v + c2 g^2``
+    (as aten computes them), and ``sqrt_in = v``, or 1 where ``v < v_min`` (pass 2 does not
+    read those roots: MKL's square root of 0 or of a subnormal is ten times slower)."""
+    for k in rows:
+        for j in range(g.shape[1]):
+            gj = g[k, j]
+            m[k, j] = _fma32(w1, gj - m[k, j], m[k, j])
+            vj = _fma32(c2 * gj, gj, v[k, j] * b2)
+            v[k, j] = vj
+            sqrt_in[k, j] = np.float32(1.0) if vj < v_min else vj
+
+
+@njit(cache=True, error_model="numpy")
+def _adam_apply(p, m, v, sqrt_v, rows, step_size, bc2_sqrt, eps, v_min):
+    """Pass 2: ``p -= (m step_size) / (sqrt_v / bc2_sqrt + eps)`` with per-learner factors;
+    the denominator is ``eps`` where ``v < v_min`` (what the root would round to)."""
+    for k in rows:
+        s, b = step_size[k], bc2_sqrt[k]
+        for j in range(p.shape[1]):
+            den = eps if v[k, j] < v_min else sqrt_v[k, j] / b + eps
+            p[k, j] = p[k, j] - (m[k, j] * s) / den
+
+
+def _skip_sqrt_below(beta2: float, eps: float) -> np.float32:
+    """The ``v`` under which the square root cannot change Adam's step, or 0.
+
+    Square roots of subnormal floats run about 17 times slower than of normal ones (and a
+    long-idle weight's ``v`` decays into them). For ``v`` under the smallest normal float,
+    ``sqrt(v) / sqrt(1 - beta2^t) + eps`` rounds to ``eps`` exactly whenever the quotient
+    (at most ``sqrt(FLT_MIN) / sqrt(1 - beta2)``, with a margin for the rounding of the
+    sqrt and the quotient) is under half a unit in the last place of ``eps``; then the
+    fused step takes ``eps`` for those elements (and for ``v = 0``, whose root MKL also
+    computes slowly) without their roots and gives the same bits.
+    """
+    tiny = np.finfo(np.float32).tiny
+    eps32 = np.float32(eps)
+    worst = float(np.sqrt(tiny)) * 1.01 / max(1.0 - beta2, 0.0) ** 0.5 if beta2 < 1 else np.inf
+    return np.float32(tiny) if eps32 > 0 and worst < float(np.spacing(eps32)) / 2 else np.float32(0)
+
+
 class StackedAdam:
     """Adam over the flat buffer ``(N * P,)`` of :class:`StackedMLP` (learner-major), with
     a step count and a mask per learner.
@@ -162,8 +223,10 @@ class StackedAdam:
         self.exp_avg = torch.zeros_like(params)
         self.exp_avg_sq = torch.zeros_like(params)
         self.steps = torch.zeros(n, dtype=torch.int64)
-        self._tmp = torch.empty_like(params).view(n, -1)
-        self._tmp2 = torch.empty_like(params).view(n, -1)
+        self._sqrt_v = torch.empty_like(params).view(n, -1)
+        self._np = tuple(x.view(n, -1).numpy() for x in (params, self.exp_avg,
+                                                          self.exp_avg_sq, self._sqrt_v))
+        self._v_min = _skip_sqrt_below(self.betas[1], self.eps)
 
     @torch.no_grad()
     def step(self, grad: torch.Tensor, mask: torch.Tensor | np.ndarray | None = None) -> None:
@@ -171,7 +234,8 @@ class StackedAdam:
 
         Per element, as ``torch.optim.Adam`` (single-tensor): ``m = lerp(m, g, 1 - b1)``,
         ``v = b2 v + (1 - b2) g^2``, ``p -= (lr / bc1) m / (sqrt(v) / sqrt(bc2) + eps)``,
-        with the bias corrections in double precision per learner.
+        with the bias corrections in double precision per learner. The products
+        ``(1 - b1) (g - m)`` and ``(1 - b2) g g`` are fused multiply-adds, as in aten.
         """
         n = self.n
         mask = np.ones(n, bool) if mask is None else np.asarray(mask, bool)
@@ -182,13 +246,12 @@ class StackedAdam:
         b1, b2 = self.betas
         step_size = (self.lr / (1.0 - b1**t)).to(torch.float32).view(n, 1)
         bc2_sqrt = torch.sqrt(1.0 - b2**t).to(torch.float32).view(n, 1)
-        p, ea, eas = (x.view(n, -1) for x in (self.params, self.exp_avg, self.exp_avg_sq))
-        g = grad.view(n, -1)
-        for lo, hi in row_runs(mask):
-            rows = slice(lo, hi)
-            ea[rows].lerp_(g[rows], 1 - b1)
-            eas[rows].mul_(b2).addcmul_(g[rows], g[rows], value=1 - b2)
-            denom = torch.sqrt(eas[rows], out=self._tmp[rows])
-            denom.div_(bc2_sqrt[rows]).add_(self.eps)
-            upd = torch.mul(ea[rows], step_size[rows], out=self._tmp2[rows])
-            p[rows].sub_(upd.div_(denom))
+        p, ea, eas, sqrt_v = self._np
+        rows = np.flatnonzero(mask)
+        f32 = np.float32
+        _adam_moments(grad.view(n, -1).numpy(), ea, eas, rows, f32(1 - b1), f32(b2),
+                      f32(1 - b2), self._v_min, sqrt_v)
+        for lo, hi in row_runs(mask):  # aten's sqrt (MKL's, not IEEE-rounded): keep its bits
+            torch.sqrt(self._sqrt_v[lo:hi], out=self._sqrt_v[lo:hi])
+        _adam_apply(p, ea, eas, sqrt_v, rows, step_size.view(n).numpy(),
+                    bc2_sqrt.view(n).numpy(), f32(self.eps), self._v_min)
