@@ -147,7 +147,9 @@ class McapRecorder:
         self._write_metadata(dict(metadata), source)
         self._offset_s = 0.0
         self._last_ns = 0
-        self._static_for: tuple | None = None  # (seed, episode) whose foam was last drawn
+        # (seed, episode)s whose foam is drawn: seeds interleave step by step, so a last-key
+        # check would redraw the static mesh on every frame
+        self._static_for: set[tuple] = set()
         self._closed = False
 
     # -- setup ------------------------------------------------------------------------
@@ -209,9 +211,9 @@ class McapRecorder:
         key = (row["seed"], row["episode"])
         entities = fx.robot_entities(stamp, row, tip_mm, backbone)
         entities += fx.rod_entities(stamp, self.scene, row, backbone)
-        if key != self._static_for:  # static geometry once per episode keeps files small
+        if key not in self._static_for:  # static geometry once per episode keeps files small
             entities += fx.foam_entities(stamp, self.scene)
-            self._static_for = key
+            self._static_for.add(key)
         self._add("/scene", log_ns, {"deletions": [], "entities": entities})
 
     def close(self) -> None:

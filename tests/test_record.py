@@ -254,3 +254,23 @@ def test_scene_descriptions_are_drawn_tolerantly(tmp_path, scene, present):
         assert cyl["color"]["r"] > 0.8  # contact_N > 0: drawn as pushing
         # the rod lies on the +y side of disk 8 and pushes along -y
         assert cyl["pose"]["position"]["y"] > obs.backbone_mm[8][1] * 1e-3
+
+
+def test_foam_is_drawn_once_per_seed_and_episode_when_seeds_interleave(tmp_path):
+    # the control loop writes seed 0, seed 1, seed 0, ... step by step
+    path = tmp_path / "interleaved.mcap"
+    plants = [CCPlant() for _ in range(2)]
+    with McapRecorder(path, META, "cc", scene=SCENE, viz_every=1) as rec:
+        obs = [p.reset(s) for s, p in enumerate(plants)]
+        for k in range(20):
+            for seed, plant in enumerate(plants):
+                obs[seed] = plant.step(np.array([0.1, -0.1]))
+                row = {f: 0.0 for f, t in STEP_FIELDS.items() if t == "number"}
+                row.update(seed=seed, episode=0, step=k, t_s=obs[seed].t_s, phase="track",
+                           tip_x_mm=obs[seed].tip_mm[0], tip_y_mm=obs[seed].tip_mm[1],
+                           tip_z_mm=obs[seed].tip_mm[2])
+                rec.on_step({key: row[key] for key in STEP_FIELDS}, obs[seed])
+    _, topics = _messages(path)
+    foams = [orjson.loads(m.data) for _, _, m in topics["/scene"]]
+    drawn = [any(e["id"] == "foam" for e in s["entities"]) for s in foams]
+    assert len(drawn) == 40 and sum(drawn) == 2
