@@ -153,8 +153,12 @@ class Resolver:
 
         Stages whose inputs are ready run side by side (the training stages, then the
         experiments that read the trained weights); each is an ordinary cached stage.
-        A stage started while no other runs (nothing else can start before it ends)
-        gets every core's torch threads; stages started side by side get a share.
+        Ready stages start longest remaining path first (``registry.Stage.cost_s``), so
+        the long chain sim_train -> hw_train -> nitinol is not queued behind short stages.
+        A stage started while no other runs gets every core's torch threads, stages started
+        side by side a share; a stage too short to matter (under a twentieth of the
+        longest path starting with it) does not start beside a longer one, which would
+        cost that one its second thread for the whole of its run.
         """
         missing = [s for s in self.upstream_closure(name)
                    if self.cache.lookup(s, self.key(s)) is None]
@@ -162,6 +166,7 @@ class Resolver:
             return
         deps = {s: {u for u in stage_module(s).upstream(self.cfg) if u in missing}
                 for s in missing}
+        path = critical_paths(deps)
         done: set[str] = set()
         running: dict = {}
         ctx = mp.get_context("spawn")
@@ -169,15 +174,38 @@ class Resolver:
             while len(done) < len(missing):
                 ready = [s for s in missing
                          if s not in done and s not in running.values() and deps[s] <= done]
-                ready = ready[:max(0, jobs - len(running))]
-                threads = torch_threads(self.cfg, len(running) + len(ready))
-                for s in ready:
+                picks = next_to_start(ready, path, jobs - len(running))
+                threads = torch_threads(self.cfg, len(running) + len(picks))
+                for s in picks:
                     fut = pool.submit(_compute_in_worker, self.cfg, s, self.code, threads)
                     running[fut] = s
                 finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for fut in finished:
                     fut.result()  # re-raises a stage's error here
                     done.add(running.pop(fut))
+
+
+def next_to_start(ready: list[str], path: dict[str, float], free: int) -> list[str]:
+    """The ready stages to start in ``free`` slots: longest remaining ``path`` first,
+    without a stage under a twentieth of the first's path beside it."""
+    picks = sorted(ready, key=lambda s: -path[s])[:max(0, free)]
+    return picks[:1] + [s for s in picks[1:] if path[s] >= path[picks[0]] / 20]
+
+
+def critical_paths(deps: dict[str, set[str]]) -> dict[str, float]:
+    """For each stage of ``deps`` (stage -> the stages it waits for), the summed
+    ``cost_s`` of the longest chain of stages from it to the end, itself included."""
+    later = {s: [t for t in deps if s in deps[t]] for s in deps}
+    out: dict[str, float] = {}
+
+    def length(s: str) -> float:
+        if s not in out:
+            out[s] = registry.STAGES[s].cost_s + max((length(t) for t in later[s]), default=0.0)
+        return out[s]
+
+    for s in deps:
+        length(s)
+    return out
 
 
 def _compute_in_worker(cfg: DictConfig, name: str, code: str, threads: int) -> str:

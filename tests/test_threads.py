@@ -14,3 +14,24 @@ def test_threads_auto_shares_the_cores_and_a_fixed_count_wins():
     assert torch_threads(auto, 2) == max(1, cores // 2)
     assert torch_threads(auto, 10 * cores) == 1
     assert torch_threads(OmegaConf.create({"threads": 3}), 2) == 3
+
+
+def test_prefetch_starts_the_longest_chain_first_and_alone(make_cfg, tmp_path):
+    from pipeline.runner import Resolver, critical_paths, next_to_start, stage_module
+
+    cfg = make_cfg("stage=figures", f"cache.dir={tmp_path}")
+    stages = Resolver(cfg).upstream_closure("figures")
+    path = critical_paths({s: set(stage_module(s).upstream(cfg)) & set(stages) for s in stages})
+    # hw_train -> nitinol is the pipeline's longest chain (hw_train starts from scratch)
+    assert path["hw_train"] == path["nitinol"] + 280 > path["sim_train"] > path["trajectory"]
+    assert next_to_start(["sim_train", "hw_train", "jacobian"], path, 2) == ["hw_train",
+                                                                             "sim_train"]
+    # the one-second Jacobian probe does not take the second core from a training stage
+    assert next_to_start(["jacobian", "sim_train"], path, 2) == ["sim_train"]
+    path_sim = critical_paths({"sim_train": set(), "hw_train": {"sim_train"}})
+    assert path_sim["sim_train"] == path_sim["hw_train"] + 400  # hw_train.init=sim
+    after_training = ["trajectory", "payload", "foam", "collision", "nitinol", "shield_sweep",
+                      "jacobian"]
+    assert next_to_start(after_training, path, 2) == ["nitinol", "foam"]
+    assert next_to_start(["jacobian"], path, 1) == ["jacobian"]
+    assert next_to_start(after_training, path, 0) == []
