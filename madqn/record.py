@@ -77,8 +77,16 @@ def row_schema(title: str, fields: Mapping[str, str], required: tuple[str, ...])
     }
 
 
+_PLAIN = (float, int, str, bool, type(None))
+
+
 def _scalar(key: str, value: Any) -> bool | int | float | str | None:
     """A JSON-safe Python scalar for a row value, or ValueError naming the field."""
+    kind = type(value)
+    if kind in _PLAIN:  # most values of a step row: no conversion
+        return value
+    if kind is np.float64:
+        return float(value)
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value.item()
     if value is None or isinstance(value, bool | str):
