@@ -191,23 +191,6 @@ def foam_entities(stamp: dict, scene: Mapping[str, Any], n_grid: int = 17) -> li
     foam = _section(scene, "foam")
     if foam is None:
         return []
-    # the mesh is static: built once per foam (it was most of a foam run's logging)
-    key = (repr(sorted(foam.items(), key=str)), int(n_grid))
-    if key not in _FOAM_SURFACES:
-        if len(_FOAM_SURFACES) > 16:
-            _FOAM_SURFACES.clear()
-        _FOAM_SURFACES[key] = _foam_surface(foam, int(n_grid))
-    surface, metadata = _FOAM_SURFACES[key]
-    return [entity(stamp, "foam", metadata, triangles=[surface])]
-
-
-# foam section (as repr) and grid -> (triangles primitive, metadata); shared between
-# messages, so nothing may modify them
-_FOAM_SURFACES: dict[tuple[str, int], tuple[dict, dict]] = {}
-
-
-def _foam_surface(foam: Mapping[str, Any], n_grid: int) -> tuple[dict, dict]:
-    """The foam's triangle primitive and metadata."""
     amp = float(_first(foam, ("amplitude_mm", "A_mm", "amplitude"), 3.5))
     lam = float(_first(foam, ("wavelength_mm", "lambda_mm", "wavelength"), 20.0))
     ext = np.resize(np.asarray(_first(foam, ("extent_mm", "size_mm"), 60.0), float), 2)
@@ -226,7 +209,8 @@ def _foam_surface(foam: Mapping[str, Any], n_grid: int) -> tuple[dict, dict]:
     surface = {"pose": _pose((0, 0, 0)), "points": [_xyz(p) for p in pts.reshape(-1, 3)],
                "color": _rgba(0.95, 0.8, 0.35, 0.6), "colors": [],
                "indices": [int(i) for i in tri]}
-    return surface, {"amplitude_mm": amp, "wavelength_mm": lam}
+    return [entity(stamp, "foam", {"amplitude_mm": amp, "wavelength_mm": lam},
+                   triangles=[surface])]
 
 
 def rod_entities(stamp: dict, scene: Mapping[str, Any], row: Mapping[str, Any],

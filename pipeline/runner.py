@@ -154,7 +154,7 @@ class Resolver:
         Stages whose inputs are ready run side by side (the training stages, then the
         experiments that read the trained weights); each is an ordinary cached stage.
         Ready stages start longest remaining path first (``registry.Stage.cost_s``), so
-        the long chain sim_train -> hw_train -> nitinol is not queued behind short stages.
+        the longest chain (hw_train -> nitinol by default) is not queued behind short stages.
         A stage started while no other runs gets every core's torch threads, stages started
         side by side a share; a stage too short to matter (under a twentieth of the
         longest path starting with it) does not start beside a longer one, which would

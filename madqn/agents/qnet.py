@@ -15,7 +15,7 @@ learner ``k``'s gradient is computed from its own slice only, and stacking more 
 per learner and a per-learner mask: a learner left out of an update keeps its weights,
 moments and step count bit for bit. Its element-wise work is two compiled passes (moments;
 the step) around aten's square root: the same roundings, in the same order, as the nine
-aten operations it replaces, which the memory bus made the update's second cost.
+aten operations it replaces, without their passes over memory or MKL's slow roots of 0.
 """
 
 from __future__ import annotations
