@@ -7,7 +7,9 @@ import pytest
 from madqn.agents import KMOC
 from madqn.plant import make_plant
 from madqn.robot.notched import NitinolPlant
+from madqn.robot.probe import reach_pulls
 from madqn.task import circle, line
+from pipeline.stages.common import path_of
 
 NOISELESS = dict(effects=False)
 
@@ -62,3 +64,32 @@ def test_rod_presses_with_the_reported_2_N_while_the_robot_moves():
 def test_nitinol_kmoc_model_is_the_tube_not_the_nylon_robot():
     plant = NitinolPlant(payload_g=10.0, noise_mm=0.0)
     assert plant.length_mm == pytest.approx(16 * 1.5) and plant.r_mm == pytest.approx(0.8)
+
+
+def test_nitinol_paths_lie_in_the_tubes_verified_reach_at_10_g(make_cfg):
+    """Every 50th point of each configured path (16 per path) has cable pulls, inside the
+    tube's travel, that hold the noiseless tip within 0.1 mm (the tracker's noise) at 10 g;
+    the training target likewise at 0 g."""
+    opts = make_cfg().nitinol
+    tube = dict(opts.robot, noise_mm=0.0)
+    travel = NitinolPlant(**tube).q_limit_mm
+    points = np.concatenate([path_of(opts.paths[s])[::50] for s in opts.shapes])
+    pulls, misses = reach_pulls(lambda: NitinolPlant(payload_g=float(opts.payload_g), **tube),
+                                points, travel)
+    assert len(points) == 16 * len(opts.shapes)
+    assert np.all(np.abs(pulls) <= travel) and misses.max() < 0.1, misses.round(3)
+    _, miss = reach_pulls(lambda: NitinolPlant(payload_g=0.0, **tube), [opts.target_mm], travel,
+                          grid=13)
+    assert miss[0] < 0.1
+
+
+def test_nitinol_stops_not_travel_bound_the_reach():
+    """At full travel on one axis the notches cut on the pulled side sit at their closing
+    stop, h / (OD/2 + y_na) = 18.6 deg (docs/models.md)."""
+    plant = NitinolPlant(payload_g=0.0, noise_mm=0.0)
+    assert plant.stop_deg == pytest.approx(np.rad2deg(0.65 / (1.1 + plant.ybar_mm)))
+    plant.reset(seed=0)
+    for _ in range(50):
+        plant.step(np.array([plant.q_limit_mm / 50, 0.0]))
+    closed = np.rad2deg(plant.chain.theta[0::4])  # pitch notches cut at +x
+    assert np.all(closed > plant.stop_deg - 0.5), closed

@@ -65,27 +65,40 @@ class NitinolPlant(Plant):
                  pitch_mm: float = 1.5, r_mm: float = 0.8, E_MPa: float = 50000.0,
                  plateau_load_MPa: float = 450.0, plateau_unload_MPa: float = 200.0,
                  beta: float = 0.1, robot_g: float = 9.0, k_cable_N_per_mm: float = 100.0,
-                 pretension_N: float = 0.5, noise_mm: float = 0.1, stop_deg: float = 25.0,
-                 dt_s: float = DT_S, cable_travel_mm: float = 2.0):
-        # travel (assumption): 2 mm of cable is 143 degrees on the CC map at r = 0.8 mm,
-        # past where the notches' stops bind, so the tube's own stops bound its reach
+                 pretension_N: float = 0.5, noise_mm: float = 0.1,
+                 stop_deg: float | None = None, dt_s: float = DT_S,
+                 cable_travel_mm: float = 2.8):
+        # travel (assumption): a cable crosses the n/4 notches cut on its side at the arm
+        # r + y_na = 1.70 mm; closing them to their 18.6 deg stop takes 4 x 2 x 1.70 x
+        # sin(9.3 deg) = 2.2 mm, plus what its tension spends closing the other axis's
+        # notches (their neutral axes lie y_na off the cable): 2.8 mm on the model at 0 g.
+        # Past that a pull only folds the other axis, so more travel adds no reach
         super().__init__(dt_s=dt_s, r_mm=r_mm, q_limit_mm=cable_travel_mm,
                          per_motor=True)
         self.length_mm = float(n_notches * pitch_mm)  # nominal length, for the CC model
         if not (0 < beta < 1 and 0 < plateau_unload_MPa < plateau_load_MPa):
             raise ValueError("need 0 < beta < 1 and 0 < unloading < loading plateau")
-        _, ybar, inertia = notch_section(od_mm, id_mm, depth_frac * od_mm)
+        depth_mm = depth_frac * od_mm
+        _, ybar, inertia = notch_section(od_mm, id_mm, depth_mm)
         self.ybar_mm, self.inertia_mm4 = ybar, inertia
-        fibre_mm = od_mm / 2 + ybar  # farthest fibre from the neutral axis (cut side)
+        # the section left by the cut spans from the cut face (depth - OD/2 from the axis)
+        # to the outer wall (OD/2): its farthest fibre from the neutral axis is the larger
+        # of the two distances (about 0.2 mm), which sets the plateau moments
+        self.fibre_mm = max(od_mm / 2 - ybar, ybar - (depth_mm - od_mm / 2))
+        # the notch closes when its faces meet at the cut-side rim, OD/2 + y_na from the
+        # neutral axis: h = (OD/2 + y_na) theta (the opening side is bounded by strain at a
+        # similar angle, so one symmetric stop stands for both)
+        self.stop_deg = (float(np.rad2deg(notch_h_mm / (od_mm / 2 + ybar)))
+                         if stop_deg is None else float(stop_deg))
         self.K = E_MPa * inertia / notch_h_mm
-        self.M_load, self.M_unload = (plateau_load_MPa * inertia / fibre_mm,
-                                      plateau_unload_MPa * inertia / fibre_mm)
+        self.M_load, self.M_unload = (plateau_load_MPa * inertia / self.fibre_mm,
+                                      plateau_unload_MPa * inertia / self.fibre_mm)
         self.h_xi = beta * self.K / (1.0 - beta)  # hardening so the tangent is beta K
         n = int(n_notches)
         # cut side alternates +/- per axis: pitch notches at +x, -x, ...; y_na along bend dir
         side = np.array([1.0 if (j // 2) % 2 == 0 else -1.0 for j in range(n)])
         self.chain = Chain(np.full(n, self.K), notch_h_mm, pitch_mm - notch_h_mm, r_mm,
-                           k_cable_N_per_mm, pretension_N, stop_deg=stop_deg,
+                           k_cable_N_per_mm, pretension_N, stop_deg=self.stop_deg,
                            y_na_mm=-side * ybar)
         self.scene = Scene("free", payload_g, payload_from_s, gravity)
         self.n, self.disk_g = n, robot_g / n

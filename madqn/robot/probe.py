@@ -66,3 +66,53 @@ def jacobian_error(j_true: np.ndarray, q_mm: np.ndarray, length_mm: float = cc.L
     j_cc = cc.jacobian(np.asarray(q_mm, dtype=float), length_mm, r_mm)
     return (np.linalg.norm(j_true - j_cc, axis=(-2, -1))
             / np.linalg.norm(j_cc, axis=(-2, -1)))
+
+
+def _ramped_tip(make: Callable[[], Plant], q_mm: np.ndarray, steps: int) -> np.ndarray:
+    """True tip (2,) after ramping a fresh noiseless plant from straight to ``q_mm``."""
+    plant = make()
+    obs = plant.reset(seed=0)
+    for _ in range(steps):
+        obs = plant.step(np.asarray(q_mm, dtype=float) / steps)
+    return np.asarray(obs.true_tip_mm[:2], dtype=float)
+
+
+def reach_pulls(make: Callable[[], Plant], points_mm: np.ndarray, q_max_mm: float,
+                grid: int = 25, starts: int = 8, tol_mm: float = 0.05,
+                ramp_steps: int = 20, max_evals: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """Cable pulls (P, 2) mm that put the tip on each point (P, 2) mm, and the misses (P,).
+
+    The verified reach: a ``grid`` x ``grid`` scan of pulls over +-``q_max_mm``, each
+    ramped from straight in ``ramp_steps``, then a Nelder-Mead refinement from the
+    ``starts`` scanned pulls whose (distinct) tips lie nearest the point, until one lands
+    within ``tol_mm``. Several starts because cable slack makes the map flat in places
+    (one axis's pull does nothing until it takes up the slack the other axis's bend
+    left), and a start inside a flat band cannot leave it.
+    """
+    from scipy.optimize import minimize  # only the reach check needs it
+
+    axis = np.linspace(-q_max_mm, q_max_mm, grid)
+    scan_q = np.stack(np.meshgrid(axis, axis, indexing="ij"), -1).reshape(-1, 2)
+    scan_tip = np.array([_ramped_tip(make, q, ramp_steps) for q in scan_q])
+    step = q_max_mm / (grid - 1)  # half a scan cell
+    pulls, misses = [], []
+    for x in np.atleast_2d(np.asarray(points_mm, dtype=float)):
+        best_q, best, tried = None, np.inf, []
+        for k in np.argsort(np.linalg.norm(scan_tip - x, axis=1)):
+            # pulls in a slack band share one tip: start from distinct tips only
+            if len(tried) == starts:
+                break
+            if any(np.linalg.norm(scan_tip[k] - t) < tol_mm for t in tried):
+                continue
+            tried.append(scan_tip[k])
+            res = minimize(lambda q: np.linalg.norm(_ramped_tip(make, np.clip(
+                q, -q_max_mm, q_max_mm), ramp_steps) - x), scan_q[k], method="Nelder-Mead",
+                options=dict(initial_simplex=scan_q[k] + step * np.array([[0, 0], [1, 0], [0, 1]]),
+                             xatol=1e-4, fatol=tol_mm / 10, maxfev=max_evals))
+            if res.fun < best:
+                best_q, best = np.clip(res.x, -q_max_mm, q_max_mm), res.fun
+            if best < tol_mm:
+                break
+        pulls.append(best_q)
+        misses.append(best)
+    return np.array(pulls), np.array(misses)
