@@ -19,11 +19,19 @@
   condition: "*/kmoc"
   metric: rms
   reason: >-
-    nitinol model (assumption, models.md: E, plateaus; map: nitinol_E_MPa): under 10 g
-    the tube's twin sags 4 mm and its statics are multistable (superelastic branches and
-    pull-only cables), so the CC Jacobian of the 24 mm, 0.8 mm-offset tube points the
-    wrong way over part of the path and closed-loop KMOC stays 3.7-3.9 mm off (paper
-    1.22 and 2.14 mm); no servo could be shown to track these paths on the twin
+    reading of KMOC (readings item 9) on the tube (models.md, nitinol; map:
+    nitinol_E_MPa): closed loop on the measured tip it follows the circle at the tracker
+    noise floor (0.22 mm, paper 1.22 mm) but loses the square at its right edge, where
+    the tube's cross-axis cable coupling turns the CC Jacobian's direction, and runs off
+    to (10.5, 11) mm (7.0 mm, paper 2.14 mm); the open-loop CC inverse misses both by
+    3.9-4.0 mm. Both paths lie in the tube's verified reach at 10 g (readings item 8)
+
+- claim: "MADQN beats KMOC: nitinol circle"
+  reason: >-
+    reading of KMOC (readings item 9): closed loop on the measured tip at gain 1, KMOC
+    holds the circle at the tracker noise floor (0.22 mm) while MADQN's discrete 0.1 mm
+    steps leave 0.35 mm; on the square it loses the path (7.0 mm), and the open-loop
+    reading misses both by 3.9-4.0 mm (next claims)
 
 - claim: "sim_train: MADQN converges"
   reason: >-
