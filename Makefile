@@ -77,6 +77,7 @@ clean-cache:
 bench: $(STAMP)
 	$(BIN)/python benchmarks/plant_step.py
 	$(BIN)/python benchmarks/train_speed.py
+	$(BIN)/python benchmarks/stack_speed.py
 	$(BIN)/python benchmarks/link_latency.py
 
 # a self-signed TLS pair for the robot server (docs/hardware.md, Security): CERT_SAN must name

@@ -13,7 +13,8 @@ bit-exactly; non-finite floats are written as ``null`` and read back as NaN):
 Log time is the plant clock ``t_s`` plus an offset that grows whenever the clock runs
 backwards (a new seed or a plant reset), so every channel is in non-decreasing time order.
 Metadata records: ``config`` (resolved config, JSON), ``run`` (source, cache key and free
-keys, values JSON-encoded), ``versions`` and ``scene`` (JSON).
+keys, values JSON-encoded), ``versions``, ``scene`` (JSON) and, where stacked conditions
+interleave their rows, ``order`` (the conditions in the order of the run's summary).
 """
 
 from __future__ import annotations
@@ -155,8 +156,8 @@ class McapRecorder:
         self._write_metadata(dict(metadata), source)
         self._offset_s = 0.0
         self._last_ns = 0
-        # (seed, episode)s whose foam is drawn: seeds interleave step by step, so a last-key
-        # check would redraw the static mesh on every frame
+        # (condition, seed, episode)s whose foam is drawn: seeds and stacked conditions
+        # interleave step by step, so a last-key check would redraw the mesh every frame
         self._static_for: set[tuple] = set()
         self._closed = False
 
@@ -216,13 +217,20 @@ class McapRecorder:
                              row.get("tip_z_mm", 0.0)], dtype=float)
         backbone = None if obs is None else obs.backbone_mm
         self._add("/tf", log_ns, fx.tip_transform(stamp, tip_mm, backbone))
-        key = (row["seed"], row["episode"])
+        key = (row.get("condition"), row["seed"], row["episode"])
         entities = fx.robot_entities(stamp, row, tip_mm, backbone)
         entities += fx.rod_entities(stamp, self.scene, row, backbone)
         if key not in self._static_for:  # static geometry once per episode keeps files small
             entities += fx.foam_entities(stamp, self.scene)
             self._static_for.add(key)
         self._add("/scene", log_ns, {"deletions": [], "entities": entities})
+
+    def set_condition_order(self, conditions: list[str]) -> None:
+        """Record the order of the run's conditions (metadata ``order``): stacked conditions
+        interleave their rows, and a reader puts them back in this order."""
+        if self._closed:
+            raise RuntimeError(f"recorder for {self.path} is closed")
+        self._writer.add_metadata("order", {"conditions": orjson.dumps(list(conditions)).decode()})
 
     def close(self) -> None:
         """Finish the file (summary, indexes, footer) and close it; idempotent."""
@@ -296,7 +304,8 @@ def read_episodes(path: str | os.PathLike, recover: bool = False) -> pd.DataFram
 
 
 def read_metadata(path: str | os.PathLike, recover: bool = False) -> dict[str, Any]:
-    """``{"config", "cache_key", "source", "versions", "scene", **free keys}`` of a run."""
+    """``{"config", "cache_key", "source", "versions", "scene", **free keys}`` of a run,
+    and ``condition_order`` where the file records one."""
     records = _scan(path, recover, ())[1]
     if "run" not in records:
         raise McapReadError(f"{path}: no madqn run metadata in this MCAP file")
@@ -305,5 +314,7 @@ def read_metadata(path: str | os.PathLike, recover: bool = False) -> dict[str, A
     out["config"] = orjson.loads(records.get("config", {}).get("json", "{}"))
     out["scene"] = orjson.loads(records.get("scene", {}).get("json", "{}"))
     out["versions"] = dict(records.get("versions", {}))
+    if "order" in records:
+        out["condition_order"] = orjson.loads(records["order"]["conditions"])
     out.update({k: orjson.loads(v) for k, v in run.items()})
     return out

@@ -17,9 +17,9 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -41,16 +41,37 @@ STEP_COLUMNS = [
 # tail_error_mm: mean error over the episode's last TAIL_STEPS steps, a per-episode error
 # that where a dithering cycle happens to stop cannot flip (final_error_mm can)
 TAIL_STEPS = 10
+# seed slots per stacked pass of run_stacked (pipeline key stack_slots): 12 (24 MADQN
+# learners) ran fastest of 6, 12 and 18 in benchmarks/stack_speed.py; wider passes spill
+# the per-core cache and the rate per learner falls again
+STACK_SLOTS = 12
 EPISODE_COLUMNS = ["seed", "episode", "steps", "final_error_mm", "tail_error_mm", "mean_error_mm",
                    "reward_pitch", "reward_yaw", "terminated", "wall_s", "sim_s"]
 
 
 @dataclass
 class RunResult:
-    """steps: one row per seed per control step; episodes: one row per seed per episode."""
+    """steps: one row per seed per control step; episodes: one row per seed per episode.
+
+    step_slot, episode_slot: the seed slot of each row (for :meth:`split`)."""
 
     steps: pd.DataFrame
     episodes: pd.DataFrame
+    step_slot: np.ndarray | None = field(default=None, repr=False)
+    episode_slot: np.ndarray | None = field(default=None, repr=False)
+
+    def split(self, sizes: Sequence[int]) -> list[RunResult]:
+        """The results of consecutive groups of ``sizes`` seed slots, rows in run order."""
+        out, start = [], 0
+        for n in sizes:
+            def part(frame, slot, lo=start, hi=start + n):
+                keep = (slot >= lo) & (slot < hi)
+                return frame[keep].reset_index(drop=True), slot[keep] - lo
+            steps, step_slot = part(self.steps, self.step_slot)
+            episodes, episode_slot = part(self.episodes, self.episode_slot)
+            out.append(RunResult(steps, episodes, step_slot, episode_slot))
+            start += n
+        return out
 
 
 class Recorder(Protocol):
@@ -77,8 +98,9 @@ def _progress_bar(progress: bool | None, total: int, what: str):
 class _Loop:
     """Shared per-step machinery for point episodes and trajectories."""
 
-    def __init__(self, plants: Sequence[Plant], controller: Controller, shield: ShieldConfig,
-                 learn: bool, explore: bool, recorder: Recorder | None,
+    def __init__(self, plants: Sequence[Plant], controller: Controller,
+                 shield: ShieldConfig | Sequence[ShieldConfig], learn: bool, explore: bool,
+                 recorder: Recorder | Sequence[Recorder | None] | None,
                  seeds: Sequence[int] | None):
         if len(plants) != controller.n_seeds:
             raise ValueError(f"{len(plants)} plants for a controller of {controller.n_seeds} "
@@ -87,11 +109,18 @@ class _Loop:
         if len(reset_seeds) != len(plants):
             raise ValueError(f"got {len(reset_seeds)} seeds for {len(plants)} plants")
         self.plants, self.ctrl, self.shield = list(plants), controller, shield
-        self.learn, self.explore, self.recorder = learn, explore, recorder
+        self.learn, self.explore = learn, explore
+        # one recorder per seed slot (stacked conditions log under their own tags)
+        self.recorders = (list(recorder) if isinstance(recorder, (list, tuple))
+                          else [recorder] * len(self.plants))
+        if len(self.recorders) != len(self.plants):
+            raise ValueError(f"{len(self.recorders)} recorders for {len(self.plants)} plants")
         self.seed_ids = reset_seeds
         self.obs = [p.reset(int(s)) for p, s in zip(self.plants, reset_seeds, strict=True)]
         self.rows: list[dict] = []
         self.episode_rows: list[dict] = []
+        self.row_slot: list[int] = []
+        self.episode_slot: list[int] = []
 
     def tips(self) -> np.ndarray:
         return measured_tips(self.obs)
@@ -131,8 +160,9 @@ class _Loop:
                 "payload_g": o.payload_g, "epsilon": float(eps[s]),
             }
             self.rows.append(row)
-            if self.recorder is not None:
-                self.recorder.on_step(row, o)
+            self.row_slot.append(s)
+            if self.recorders[s] is not None:
+                self.recorders[s].on_step(row, o)
         return error, rewards, terminated, truncated
 
     def end_episode(self, s: int, episode: int, acc: dict, terminated: bool) -> None:
@@ -145,12 +175,15 @@ class _Loop:
                "terminated": bool(terminated), "wall_s": time.perf_counter() - acc["wall"][s],
                "sim_s": steps * self.plants[s].dt_s}
         self.episode_rows.append(row)
-        if self.recorder is not None:
-            self.recorder.on_episode(row)
+        self.episode_slot.append(s)
+        if self.recorders[s] is not None:
+            self.recorders[s].on_episode(row)
 
     def result(self) -> RunResult:
         return RunResult(pd.DataFrame(self.rows, columns=STEP_COLUMNS),
-                         pd.DataFrame(self.episode_rows, columns=EPISODE_COLUMNS))
+                         pd.DataFrame(self.episode_rows, columns=EPISODE_COLUMNS),
+                         np.array(self.row_slot, dtype=int),
+                         np.array(self.episode_slot, dtype=int))
 
 
 def _accumulators(n: int) -> dict:
@@ -168,8 +201,9 @@ def _clear(acc: dict, s: int) -> None:
 
 
 def run_episodes(plants: Sequence[Plant], controller: Controller, target_mm,
-                 n_episodes: int, shield: ShieldConfig = OFF, learn: bool = True,
-                 explore: bool = True, recorder: Recorder | None = None,
+                 n_episodes: int, shield: ShieldConfig | Sequence[ShieldConfig] = OFF,
+                 learn: bool = True, explore: bool = True,
+                 recorder: Recorder | Sequence[Recorder | None] | None = None,
                  max_steps: int = MAX_STEPS, progress: bool | None = None,
                  seeds: Sequence[int] | None = None, episode_offset: int = 0,
                  termination: str = "counted") -> RunResult:
@@ -178,7 +212,8 @@ def run_episodes(plants: Sequence[Plant], controller: Controller, target_mm,
     Plants are reset once (``seeds``, default the controller's seeds) and sent home
     after every episode. An episode ends on arrival held (terminated, no bootstrap;
     ``termination`` is the :class:`madqn.task.Termination` reading) or after
-    ``max_steps`` (truncated). A seed that has run ``n_episodes`` idles.
+    ``max_steps`` (truncated). A seed that has run ``n_episodes`` idles. ``shield`` and
+    ``recorder``: one for every seed slot, or a sequence with one per slot.
     """
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
@@ -213,25 +248,42 @@ def run_episodes(plants: Sequence[Plant], controller: Controller, target_mm,
     return loop.result()
 
 
-def run_trajectory(plants: Sequence[Plant], controller: Controller, path_mm: np.ndarray,
-                   shield: ShieldConfig = OFF, learn: bool = True, explore: bool = True,
-                   recorder: Recorder | None = None, lead_in_steps: int = 200,
-                   progress: bool | None = None, seeds: Sequence[int] | None = None
-                   ) -> RunResult:
+def _paths(path_mm, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-slot paths padded with their last sample ``(n, T_max, 2)``, and lengths ``(n,)``."""
+    per_slot = isinstance(path_mm, (list, tuple)) and len(path_mm) and np.ndim(path_mm[0]) == 2
+    paths = [np.asarray(p, dtype=float) for p in (path_mm if per_slot else [path_mm] * n)]
+    if len(paths) != n:
+        raise ValueError(f"{len(paths)} paths for {n} plants")
+    for path in paths:
+        if (path.ndim != 2 or path.shape[1] != 2 or len(path) == 0
+                or not np.all(np.isfinite(path))):
+            raise ValueError(f"path_mm must be a finite (T, 2) array, got shape {path.shape}")
+    lengths = np.array([len(p) for p in paths])
+    padded = np.stack([np.concatenate([p, np.repeat(p[-1:], lengths.max() - len(p), 0)])
+                       for p in paths])
+    return padded, lengths
+
+
+def run_trajectory(plants: Sequence[Plant], controller: Controller, path_mm,
+                   shield: ShieldConfig | Sequence[ShieldConfig] = OFF, learn: bool = True,
+                   explore: bool = True,
+                   recorder: Recorder | Sequence[Recorder | None] | None = None,
+                   lead_in_steps: int = 200, progress: bool | None = None,
+                   seeds: Sequence[int] | None = None) -> RunResult:
     """Track ``path_mm`` (T, 2), one sample per step, as one continuous episode 0.
 
     A lead-in (phase ``"lead_in"``) first reaches ``path_mm[0]``, for up to
     ``lead_in_steps`` steps, ending early once the error is under the arrival threshold;
     then phase ``"track"`` follows the path. No termination; ``mean_error_mm`` of the
-    episode row is over the track phase only.
+    episode row is over the track phase only. ``path_mm`` may also be a list of one
+    ``(T_s, 2)`` path per seed slot; ``shield`` and ``recorder`` one per slot likewise.
     """
-    path = np.asarray(path_mm, dtype=float)
-    if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0 or not np.all(np.isfinite(path)):
-        raise ValueError(f"path_mm must be a finite (T, 2) array, got shape {path.shape}")
     if lead_in_steps < 0:
         raise ValueError("lead_in_steps must be >= 0")
+    n = len(plants)
+    paths, lengths = _paths(path_mm, n)
     loop = _Loop(plants, controller, shield, learn, explore, recorder, seeds)
-    n = len(loop.plants)
+    slots = np.arange(n)
     lead_left = np.full(n, int(lead_in_steps))
     k_track, step_no = np.zeros(n, int), np.zeros(n, int)
     active, acc = np.ones(n, bool), _accumulators(n)
@@ -240,10 +292,10 @@ def run_trajectory(plants: Sequence[Plant], controller: Controller, path_mm: np.
     def no_termination(error):
         return never, never
 
-    with _progress_bar(progress, n * len(path), "trajectory steps") as advance:
+    with _progress_bar(progress, int(lengths.sum()), "trajectory steps") as advance:
         while active.any():
             leading = lead_left > 0
-            target = path[np.where(leading, 0, np.minimum(k_track, len(path) - 1))]
+            target = paths[slots, np.where(leading, 0, np.minimum(k_track, lengths - 1))]
             phase = ["lead_in" if lead else "track" for lead in leading]
             error, rewards, _, _ = loop.step(target, active, no_termination,
                                              np.zeros(n, int), step_no, phase)
@@ -260,7 +312,7 @@ def run_trajectory(plants: Sequence[Plant], controller: Controller, path_mm: np.
                     k_track[s] += 1
                     advance()
             step_no[active] += 1
-            finished = active & (k_track >= len(path))
+            finished = active & (k_track >= lengths)
             for s in np.flatnonzero(finished):
                 loop.end_episode(s, 0, acc, False)
             active &= ~finished
@@ -275,3 +327,60 @@ def train(controller: Controller, plants: Sequence[Plant], target_mm, n_episodes
     return run_episodes(plants, controller, target_mm, n_episodes, shield=shield, learn=True,
                         explore=True, recorder=recorder, progress=progress, seeds=seeds,
                         termination=termination)
+
+
+@dataclass
+class Condition:
+    """One condition of an experiment for :func:`run_stacked`.
+
+    goal_mm: the target (2,) for :func:`run_episodes`, the path (T, 2) for
+    :func:`run_trajectory`. seeds: the plants' reset seeds (default the controller's).
+    """
+
+    plants: Sequence[Plant]
+    controller: Controller
+    goal_mm: np.ndarray
+    shield: ShieldConfig = OFF
+    recorder: Recorder | None = None
+    seeds: Sequence[int] | None = None
+
+
+def run_stacked(run: Callable[..., RunResult], conditions: Sequence[Condition],
+                max_slots: int | None = None, **common) -> list[RunResult]:
+    """Run independent conditions as batched passes of ``run`` (:func:`run_episodes` or
+    :func:`run_trajectory`, with the keywords ``common`` shares); one result per condition,
+    in the order given.
+
+    Conditions whose controllers share a kind and config (:meth:`Controller.stack_key`)
+    are stacked into one controller (:meth:`Controller.stack`), at most ``max_slots``
+    seed slots a pass (None: each condition alone), so each control step is one batched
+    act and learning step of every learner, one shield call per config and one plant
+    step per slot. Every condition gets exactly what it gets alone (its rows in the same
+    order; only the measured ``wall_s`` differs).
+    """
+    buckets: dict[tuple, list[list[int]]] = {}
+    for i, c in enumerate(conditions):
+        chunks = buckets.setdefault(c.controller.stack_key(), [])
+        size = sum(len(conditions[j].plants) for j in chunks[-1]) if chunks else 0
+        if chunks and max_slots is not None and size + len(c.plants) <= max_slots:
+            chunks[-1].append(i)
+        else:
+            chunks.append([i])
+    out: list[RunResult | None] = [None] * len(conditions)
+    for chunk in sorted((ch for chunks in buckets.values() for ch in chunks),
+                        key=lambda ch: ch[0]):
+        group = [conditions[i] for i in chunk]
+
+        def per_slot(what, group=group):
+            return [what(c) for c in group for _ in c.plants]
+        ctrl = (group[0].controller if len(group) == 1
+                else Controller.stack([c.controller for c in group]))
+        seeds = [s for c in group
+                 for s in (c.controller.seeds if c.seeds is None else c.seeds)]
+        result = run([p for c in group for p in c.plants], ctrl,
+                     per_slot(lambda c: np.asarray(c.goal_mm, dtype=float)),
+                     shield=per_slot(lambda c: c.shield),
+                     recorder=per_slot(lambda c: c.recorder), seeds=seeds, **common)
+        for i, res in zip(chunk, result.split([len(c.plants) for c in group]), strict=True):
+            out[i] = res
+    return out

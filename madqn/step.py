@@ -38,16 +38,17 @@ def measured_tips(obs: Sequence[Observation]) -> np.ndarray:
 
 def control_step(plants: Sequence[Plant], obs: list[Observation], target_mm: np.ndarray,
                  delta_mm: np.ndarray, out: np.ndarray, discrete: bool,
-                 shield: ShieldConfig, active: np.ndarray,
+                 shield: ShieldConfig | Sequence[ShieldConfig], active: np.ndarray,
                  dq_max_mm: float = np.nan) -> StepOutcome:
     """Shield ``out`` (S, 2), step the active plants and score the step.
 
     ``obs`` is updated in place for the active seeds; ``target_mm`` and ``delta_mm``
-    ``(S, 2)`` are the target and the error the action was chosen for.
+    ``(S, 2)`` are the target and the error the action was chosen for. ``shield``: one
+    config for every seed, or one per seed slot (stacked conditions).
     """
     if discrete:
         chosen = action_mm(out)
-        action, boundary = safe_actions(out, delta_mm, shield)
+        action, boundary = _shield(out, delta_mm, shield)
     else:
         chosen = action = np.asarray(out, dtype=float)
         boundary = np.full_like(action, dq_max_mm)
@@ -57,3 +58,17 @@ def control_step(plants: Sequence[Plant], obs: list[Observation], target_mm: np.
     return StepOutcome(chosen, action, boundary, next_delta,
                        np.hypot(next_delta[:, 0], next_delta[:, 1]),
                        agent_rewards(delta_mm, next_delta))
+
+
+def _shield(index: np.ndarray, delta_mm: np.ndarray,
+            shield: ShieldConfig | Sequence[ShieldConfig]) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`madqn.shield.safe_actions` with one config, or one per slot (grouped)."""
+    if isinstance(shield, ShieldConfig):
+        return safe_actions(index, delta_mm, shield)
+    if len(shield) != len(index):
+        raise ValueError(f"{len(shield)} shield configs for {len(index)} seed slots")
+    action, boundary = np.empty(index.shape), np.empty(index.shape)
+    for cfg in dict.fromkeys(shield):
+        rows = np.array([c == cfg for c in shield])
+        action[rows], boundary[rows] = safe_actions(index[rows], delta_mm[rows], cfg)
+    return action, boundary

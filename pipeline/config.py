@@ -15,6 +15,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 from hydra.core.config_store import ConfigStore
 
 from madqn.agents.dqn import DQNConfig
+from madqn.run import STACK_SLOTS
 from madqn.shield import ShieldConfig
 from madqn.task import TaskConfig
 
@@ -225,6 +226,7 @@ class Config:
     seed: int = 0  # first seed; a stage runs seeds seed .. seed + seeds - 1
     threads: int = 0  # torch threads per stage process; 0: the cores shared out (runner)
     jobs: int = 2  # stages computed side by side (processes); 1 runs them in a row
+    stack_slots: int = STACK_SLOTS  # seed slots per stacked pass of a stage's conditions
     sim_train: SimTrainConf = field(default_factory=SimTrainConf)
     hw_train: HwTrainConf = field(default_factory=HwTrainConf)
     trajectory: TrajectoryConf = field(default_factory=TrajectoryConf)

@@ -29,7 +29,7 @@ log = logging.getLogger("pipeline")
 # keys that never change a result: where a remote robot listens, how long to wait for it
 VOLATILE = ("plant.host", "plant.port", "plant.token", "plant.tls_ca", "plant.tls_fingerprint",
             "plant.connect_timeout_s", "plant.read_timeout_s", "cache", "threads", "jobs",
-            "stage", "hydra")
+            "stack_slots", "stage", "hydra")
 
 
 def torch_threads(cfg: DictConfig, side_by_side: int) -> int:

@@ -12,6 +12,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from pipeline.cache import Entry
@@ -68,8 +69,22 @@ def from_mcap(path: str | Path) -> tuple[str, Summary]:
         raise ValueError(f"{path}: metadata names no data stage (stage={stage!r})")
     extra = meta.get("meta", "{}")
     extra = json.loads(extra) if isinstance(extra, str) else extra
-    return stage, Summary(canonical(read_steps(path)),
-                          canonical(with_episode_error(read_episodes(path))), extra)
+    order = meta.get("condition_order")
+    return stage, Summary(canonical(_in_order(read_steps(path), order)),
+                          canonical(with_episode_error(_in_order(read_episodes(path), order))),
+                          extra)
+
+
+def _in_order(frame: pd.DataFrame, conditions: list[str] | None) -> pd.DataFrame:
+    """Rows grouped by condition in the recorded ``order`` (stacked conditions interleave
+    in the log), each condition's rows in the order written; as read without one."""
+    if not conditions or "condition" not in frame.columns:
+        return frame
+    rank = frame["condition"].map({c: i for i, c in enumerate(conditions)})
+    if rank.isna().any():
+        raise ValueError(f"log rows of conditions {sorted(set(frame['condition'][rank.isna()]))} "
+                         "missing from its recorded order")
+    return frame.iloc[np.argsort(rank.to_numpy(), kind="stable")].reset_index(drop=True)
 
 
 def recorded(directory: str | Path) -> dict[str, Summary]:

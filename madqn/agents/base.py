@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from typing import ClassVar
 
 import numpy as np
@@ -115,6 +116,32 @@ class Controller(ABC):
         self._check(state, dict(self.init_kwargs(), n_seeds=1))
         self._set_rows(np.array([s]), state["rows"])
         self.seeds[s] = int(state["init"]["seed"][0])
+
+    def stack_key(self) -> tuple:
+        """What controllers must share to stack: the kind and every init value but seeds."""
+        init = self.init_kwargs()
+        return (self.kind, tuple(sorted((k, repr(v)) for k, v in init.items()
+                                        if k not in ("n_seeds", "seed"))))
+
+    @staticmethod
+    def stack(parts: Sequence[Controller]) -> Controller:
+        """One controller holding every seed slot of ``parts`` in order (one kind, one
+        config): each slot goes on exactly as it would alone, so independent conditions
+        of an experiment can run as one batched pass (:func:`madqn.run.run_stacked`)."""
+        if not parts:
+            raise ValueError("stack needs at least one controller")
+        first = parts[0]
+        for p in parts[1:]:
+            if p.stack_key() != first.stack_key():
+                raise ValueError(f"only controllers of one kind and config stack: "
+                                 f"{first.stack_key()} and {p.stack_key()}")
+        seeds = [s for p in parts for s in p.seeds]
+        out = type(first)(**{**first.init_kwargs(), "n_seeds": len(seeds), "seed": seeds})
+        offset = 0
+        for p in parts:
+            out._set_rows(np.arange(offset, offset + p.n_seeds), p._rows(np.arange(p.n_seeds)))
+            offset += p.n_seeds
+        return out
 
     def _check(self, state: dict, want_init: dict) -> None:
         if not isinstance(state, dict) or "kind" not in state or "rows" not in state:

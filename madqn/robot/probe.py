@@ -105,7 +105,7 @@ def reach_pulls(make: Callable[[], Plant], points_mm: np.ndarray, q_max_mm: floa
             if any(np.linalg.norm(scan_tip[k] - t) < tol_mm for t in tried):
                 continue
             tried.append(scan_tip[k])
-            res = minimize(lambda q: np.linalg.norm(_ramped_tip(make, np.clip(
+            res = minimize(lambda q, x=x: np.linalg.norm(_ramped_tip(make, np.clip(
                 q, -q_max_mm, q_max_mm), ramp_steps) - x), scan_q[k], method="Nelder-Mead",
                 options=dict(initial_simplex=scan_q[k] + step * np.array([[0, 0], [1, 0], [0, 1]]),
                              xatol=1e-4, fatol=tol_mm / 10, maxfev=max_evals))

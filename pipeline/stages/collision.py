@@ -24,12 +24,9 @@ def compute(ctx: StageContext) -> dict:
     period = float(opts.path.period_s)
     path = path_of(opts.path, loops=float(opts.duration_s) / period)
     rod = dict(rod_force_N=float(opts.force_N), rod_contacts_s=tuple(tuple(w) for w in contacts))
-    plants = ctx.plants(scene="rod", **rod)
-    scene = scene_description(cfg, "rod", **rod)
-    ctrl = trained_policy(ctx)
-    tags = dict(condition="circle/rod", controller=label, shield=True, trajectory="circle")
-    res = run_trajectory(plants, ctrl, path, shield=shield_on(cfg), seeds=ctx.seeds,
-                         lead_in_steps=int(cfg.trajectory.lead_in_steps),
-                         recorder=ctx.recorder(scene=scene, **tags))
-    ctx.add(res, **tags)
+    circle = ctx.condition(dict(condition="circle/rod", controller=label, shield=True,
+                                trajectory="circle"),
+                           trained_policy(ctx), path, shield=shield_on(cfg),
+                           log_scene=scene_description(cfg, "rod", **rod), scene="rod", **rod)
+    ctx.run(run_trajectory, [circle], lead_in_steps=int(cfg.trajectory.lead_in_steps))
     return {}

@@ -4,6 +4,7 @@ factories that turn config nodes into plants, controllers, shields and paths."""
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,8 +16,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from madqn.agents.base import Controller
 from madqn.plant import Observation, Plant, make_plant
-from madqn.run import RunResult
-from madqn.shield import ShieldConfig
+from madqn.run import Condition, RunResult, run_stacked
+from madqn.shield import OFF, ShieldConfig
 from madqn.task import make_trajectory
 from pipeline.cache import Entry
 from pipeline.progress import Progress
@@ -44,6 +45,18 @@ class TaggedRecorder:
         self.recorder.on_episode({**row, **self.tags})
         if self.progress is not None:
             self.progress.episode()
+
+
+@dataclass
+class StageCondition:
+    """A condition of a stage, its plants not yet built (:meth:`StageContext.condition`)."""
+
+    tags: dict
+    controller: Controller
+    goal_mm: np.ndarray
+    shield: ShieldConfig
+    log_scene: dict | None
+    plants: dict
 
 
 @dataclass
@@ -105,6 +118,36 @@ class StageContext:
             p.close()
         self._plants = []
 
+    def condition(self, tags: dict, controller: Controller, goal_mm, shield: ShieldConfig = OFF,
+                  log_scene: dict | None = None, **plants) -> StageCondition:
+        """One condition for :meth:`run`: its tags (``condition`` and the columns), the
+        controller, the target (2,) or path (T, 2), the shield, the scene description for
+        the log's 3D view, and the ``make_plants`` keywords of its plants (built when it
+        runs)."""
+        return StageCondition(dict(tags), controller, np.asarray(goal_mm, dtype=float), shield,
+                              log_scene, plants)
+
+    def run(self, run: Callable[..., RunResult], conditions: list[StageCondition],
+            **common) -> None:
+        """Run conditions (``run_episodes`` or ``run_trajectory`` with keywords ``common``)
+        and keep each result under its tags. Local plants run stacked, ``stack_slots`` seed
+        slots a pass (same numbers as one by one: ``madqn.run.run_stacked``); a remote
+        robot runs them one at a time, one connection each."""
+        one_by_one = self.cfg.plant.kind == "remote"
+        groups = [[c] for c in conditions] if one_by_one else [conditions]
+        for group in groups:
+            self.close_plants()
+            stacked = []
+            for c in group:
+                plants = make_plants(self.cfg, len(self.seeds), **c.plants)
+                self._plants += plants
+                stacked.append(Condition(plants, c.controller, c.goal_mm, c.shield,
+                                         self.recorder(scene=c.log_scene, **c.tags), self.seeds))
+            results = run_stacked(run, stacked, max_slots=int(self.cfg.stack_slots), **common)
+            for c, res in zip(group, results, strict=True):
+                self.add(res, **c.tags)
+        self.close_plants()
+
     def add(self, result: RunResult, **tags) -> RunResult:
         """Keep a run's frames, tagged with its condition columns."""
         tags = {"stage": self.name, **tags}
@@ -123,6 +166,9 @@ class StageContext:
             raise ValueError(f"stage {self.name} returned meta {sorted(meta)} after its log "
                              "was opened; set ctx.meta before the first recorder() call")
         if self._mcap is not None:
+            self._mcap.set_condition_order(list(dict.fromkeys(
+                str(f["condition"].iloc[0]) for f in self._steps
+                if "condition" in f.columns and len(f))))
             self._mcap.close()
         self.meta.update(meta or {})
         steps = canonical(pd.concat(self._steps, ignore_index=True)) if self._steps else None

@@ -26,29 +26,24 @@ def compute(ctx: StageContext) -> dict:
     label, n = cfg.agent.kind, len(ctx.seeds)
     scene = scene_description(cfg, "foam")
     ctx.meta["scene"] = scene
-    for x, y in opts.points_mm:
-        target = f"{x:g},{y:g}"
-        for on in (True, False):
-            ctrl = trained_policy(ctx)
-            tags = dict(condition=f"point/{target}/{'shield' if on else 'no_shield'}",
-                        controller=label, shield=on, target=target)
-            res = run_episodes(ctx.plants(scene="foam"), ctrl, [x, y], int(opts.repeats),
-                               shield=shield_on(cfg) if on else OFF, seeds=ctx.seeds,
-                               termination=termination(cfg),
-                               recorder=ctx.recorder(scene=scene, **tags))
-            ctx.add(res, **tags)
+    points = [
+        ctx.condition(dict(condition=f"point/{x:g},{y:g}/{'shield' if on else 'no_shield'}",
+                           controller=label, shield=on, target=f"{x:g},{y:g}"),
+                      trained_policy(ctx), [x, y], shield=shield_on(cfg) if on else OFF,
+                      log_scene=scene, scene="foam")
+        for x, y in opts.points_mm for on in (True, False)]
+    ctx.run(run_episodes, points, n_episodes=int(opts.repeats), termination=termination(cfg))
+    lines = []
     for name, spec in opts.lines.items():
-        path = path_of(spec)
         rivals = [(f"{label}_shield", trained_policy(ctx)),
                   (f"{label}_no_shield", trained_policy(ctx)),
                   *kmoc_baselines(cfg, n, ctx.seeds)]
         for who, ctrl in rivals:
             on = who == f"{label}_shield"
-            tags = dict(condition=f"line/{name}/{who}",
-                        controller=label if ctrl.discrete else who, shield=on, line=name)
-            res = run_trajectory(ctx.plants(scene="foam"), ctrl, path,
-                                 shield=shield_on(cfg) if on else OFF, seeds=ctx.seeds,
-                                 lead_in_steps=int(cfg.trajectory.lead_in_steps),
-                                 recorder=ctx.recorder(scene=scene, **tags))
-            ctx.add(res, **tags)
+            lines.append(ctx.condition(
+                dict(condition=f"line/{name}/{who}",
+                     controller=label if ctrl.discrete else who, shield=on, line=name),
+                ctrl, path_of(spec), shield=shield_on(cfg) if on else OFF, log_scene=scene,
+                scene="foam"))
+    ctx.run(run_trajectory, lines, lead_in_steps=int(cfg.trajectory.lead_in_steps))
     return {}

@@ -25,10 +25,10 @@ def upstream(cfg) -> list[str]:
     return ["hw_train"] if cfg.nitinol.init == "nylon" else []
 
 
-def _plants(ctx: StageContext, payload_g: float):
-    params = OmegaConf.to_container(ctx.cfg.nitinol.robot)
-    return ctx.plants(model="nitinol", params=params,
-                       payload_g=payload_g)
+def _tube(ctx: StageContext, payload_g: float) -> dict:
+    """``make_plants`` keywords of the tube under ``payload_g`` grams."""
+    return dict(model="nitinol", params=OmegaConf.to_container(ctx.cfg.nitinol.robot),
+                payload_g=payload_g)
 
 
 def compute(ctx: StageContext) -> dict:
@@ -38,7 +38,7 @@ def compute(ctx: StageContext) -> dict:
         ctrl = load_checkpoint(ctx.upstream["hw_train"], label)
     else:
         ctrl = make_controller(cfg.agent, n, ctx.seeds)
-    plants = _plants(ctx, 0.0)
+    plants = ctx.plants(**_tube(ctx, 0.0))
     # KMOC's CC model of this robot: the tube's own nominal length and cable offset, from
     # its model with the configured parameters (a served robot's object knows neither)
     tube = make_plant("nitinol", **OmegaConf.to_container(opts.robot))
@@ -49,16 +49,13 @@ def compute(ctx: StageContext) -> dict:
                   termination=termination(cfg),
                   recorder=ctx.recorder(source="nitinol", **tags)), **tags)
     ctrl.save(ctx.workdir / f"{label}.pt")
-    for shape in opts.shapes:
-        path = path_of(opts.paths[shape])
-        rivals = [(label, load_checkpoint(ctx.workdir, label)),
-                  *kmoc_baselines(cfg, n, ctx.seeds, geometry)]
-        for who, agent in rivals:
-            tags = dict(condition=f"{shape}/{who}", controller=who, shield=agent.discrete,
-                        trajectory=shape, payload_g=float(opts.payload_g))
-            res = run_trajectory(_plants(ctx, float(opts.payload_g)), agent, path,
-                                 shield=shield_on(cfg), seeds=ctx.seeds,
-                                 lead_in_steps=int(opts.lead_in_steps),
-                                 recorder=ctx.recorder(**tags))
-            ctx.add(res, **tags)
+    conditions = [
+        ctx.condition(dict(condition=f"{shape}/{who}", controller=who, shield=agent.discrete,
+                           trajectory=shape, payload_g=float(opts.payload_g)),
+                      agent, path_of(opts.paths[shape]), shield=shield_on(cfg),
+                      **_tube(ctx, float(opts.payload_g)))
+        for shape in opts.shapes
+        for who, agent in [(label, load_checkpoint(ctx.workdir, label)),
+                           *kmoc_baselines(cfg, n, ctx.seeds, geometry)]]
+    ctx.run(run_trajectory, conditions, lead_in_steps=int(opts.lead_in_steps))
     return {}

@@ -22,24 +22,19 @@ def compute(ctx: StageContext) -> dict:
     opts, cfg = ctx.cfg.payload, ctx.cfg
     label, n = cfg.agent.kind, len(ctx.seeds)
     ctx.meta["point_target_mm"] = list(opts.point_target_mm)
-    for grams in opts.payloads_g:
-        ctrl = trained_policy(ctx)
-        tags = dict(condition=f"point/{grams:g}g", controller=label, shield=True,
-                    payload_g=float(grams))
-        res = run_episodes(ctx.plants(payload_g=grams), ctrl, list(opts.point_target_mm),
-                           int(opts.episodes), shield=shield_on(cfg), seeds=ctx.seeds,
-                           termination=termination(cfg),
-                           recorder=ctx.recorder(**tags))
-        ctx.add(res, **tags)
+    points = [ctx.condition(dict(condition=f"point/{grams:g}g", controller=label, shield=True,
+                                 payload_g=float(grams)),
+                            trained_policy(ctx), opts.point_target_mm, shield=shield_on(cfg),
+                            payload_g=grams)
+              for grams in opts.payloads_g]
+    ctx.run(run_episodes, points, n_episodes=int(opts.episodes), termination=termination(cfg))
     grams = float(opts.trajectory_payload_g)
-    for shape in opts.shapes:
-        path = path_of(cfg.trajectory.paths[shape])
-        for who, ctrl in [(label, trained_policy(ctx)), *kmoc_baselines(cfg, n, ctx.seeds)]:
-            tags = dict(condition=f"{shape}/{who}", controller=who, shield=ctrl.discrete,
-                        trajectory=shape, payload_g=grams)
-            res = run_trajectory(ctx.plants(payload_g=grams), ctrl, path,
-                                 shield=shield_on(cfg), seeds=ctx.seeds,
-                                 lead_in_steps=int(cfg.trajectory.lead_in_steps),
-                                 recorder=ctx.recorder(**tags))
-            ctx.add(res, **tags)
+    paths = [
+        ctx.condition(dict(condition=f"{shape}/{who}", controller=who, shield=ctrl.discrete,
+                           trajectory=shape, payload_g=grams),
+                      ctrl, path_of(cfg.trajectory.paths[shape]), shield=shield_on(cfg),
+                      payload_g=grams)
+        for shape in opts.shapes
+        for who, ctrl in [(label, trained_policy(ctx)), *kmoc_baselines(cfg, n, ctx.seeds)]]
+    ctx.run(run_trajectory, paths, lead_in_steps=int(cfg.trajectory.lead_in_steps))
     return {}

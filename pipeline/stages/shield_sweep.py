@@ -19,14 +19,12 @@ def compute(ctx: StageContext) -> dict:
     label = cfg.agent.kind
     path = path_of(cfg.trajectory.paths[opts.shape], loops=1)  # one loop per grid point
     base = shield_on(cfg)
-    for K in opts.K_mm:
-        for beta in opts.beta:
-            shield = ShieldConfig(**{**base.__dict__, "K_mm": float(K), "beta": float(beta)})
-            ctrl = trained_policy(ctx)
-            tags = dict(condition=f"K={K:g}/beta={beta:g}", controller=label, shield=True,
-                        trajectory=opts.shape, K_mm=float(K), beta=float(beta))
-            res = run_trajectory(ctx.plants(), ctrl, path, shield=shield, seeds=ctx.seeds,
-                                 lead_in_steps=int(cfg.trajectory.lead_in_steps),
-                                 recorder=ctx.recorder(**tags))
-            ctx.add(res, **tags)
+    conditions = [
+        ctx.condition(dict(condition=f"K={K:g}/beta={beta:g}", controller=label, shield=True,
+                           trajectory=opts.shape, K_mm=float(K), beta=float(beta)),
+                      trained_policy(ctx), path,
+                      shield=ShieldConfig(**{**base.__dict__, "K_mm": float(K),
+                                             "beta": float(beta)}))
+        for K in opts.K_mm for beta in opts.beta]
+    ctx.run(run_trajectory, conditions, lead_in_steps=int(cfg.trajectory.lead_in_steps))
     return {}

@@ -16,15 +16,11 @@ upstream = after_hw_train
 def compute(ctx: StageContext) -> dict:
     opts = ctx.cfg.trajectory
     label = ctx.cfg.agent.kind
-    for shape in opts.shapes:
-        path = path_of(opts.paths[shape])
-        for on in (True, False):
-            ctrl = trained_policy(ctx)
-            tags = dict(condition=f"{shape}/{'shield' if on else 'no_shield'}",
-                        controller=label, shield=on, trajectory=shape)
-            res = run_trajectory(ctx.plants(), ctrl, path,
-                                 shield=shield_on(ctx.cfg) if on else OFF,
-                                 lead_in_steps=int(opts.lead_in_steps), seeds=ctx.seeds,
-                                 recorder=ctx.recorder(**tags))
-            ctx.add(res, **tags)
+    conditions = [
+        ctx.condition(dict(condition=f"{shape}/{'shield' if on else 'no_shield'}",
+                           controller=label, shield=on, trajectory=shape),
+                      trained_policy(ctx), path_of(opts.paths[shape]),
+                      shield=shield_on(ctx.cfg) if on else OFF)
+        for shape in opts.shapes for on in (True, False)]
+    ctx.run(run_trajectory, conditions, lead_in_steps=int(opts.lead_in_steps))
     return {}
