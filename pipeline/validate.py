@@ -52,6 +52,7 @@ def validate(cfg: DictConfig, choices: Mapping[str, Any] | None = None,
     v.check_int("seed", c["seed"], 0)
     v.check_int("threads", c["threads"], 0)  # 0: the cores shared out (pipeline.runner)
     v.check_int("jobs", c["jobs"], 1)
+    v.check_int("stack_slots", c["stack_slots"], 1)
     v.check_int("cache.viz_every", c["cache"]["viz_every"], 0)
     v.check_choice("source.kind", c["source"]["kind"], SOURCES)
     _plant(c)
