@@ -61,9 +61,11 @@ def test_stacked_trajectories_of_different_lengths_equal_each_alone():
                             lead_in_steps=15) for p, sh in zip(paths, shields, strict=True)]
     conds = [Condition([CCPlant(), CCPlant()], _madqn([3, 4]), p, sh, seeds=[3, 4])
              for p, sh in zip(paths, shields, strict=True)]
-    for one, both in zip(alone, run_stacked(run_trajectory, conds, max_slots=4,
-                                            lead_in_steps=15), strict=True):
+    stacked = run_stacked(run_trajectory, conds, max_slots=4, lead_in_steps=15)
+    for one, both, path in zip(alone, stacked, paths, strict=True):
         _equal(one, both)
+        # each condition tracked its own path to its end: two seeds, every sample once
+        assert (both.steps["phase"] == "track").sum() == 2 * len(path)
 
 
 def test_passes_group_by_kind_config_and_slot_cap():
