@@ -12,7 +12,8 @@ gamma 0.95, replay 10000 and a target copy every 200 learning steps:
 (e) stacked learners: ``StackedDQN.learn`` (replay sampling, TD target, forward, backward,
     Adam, target copy) for N = 2, 12, 36 learners in one stack (a stage's conditions x
     seeds x agents), against ``sgemm_gflops``, a 1024^3 fp32 matmul on one thread
-    measured in the same run.
+    sustained for a second in each round of the same run, and ``update_shape_gflops``,
+    the update's own batched 100x180x180 product, measured the same way.
 
 A learner-update is one gradient step of one learner (MADQN: two per env step; SB3: one).
 ``update_gflops`` = learner-updates/s of (e) at the largest N x the FLOP of one update,
@@ -158,19 +159,34 @@ def limit_rate(iters: int) -> float:
     return n * iters / (time.perf_counter() - t0)
 
 
-def sgemm_gflops(n: int = 1024, reps: int = 5) -> float:
-    """Best rate of an ``n^3`` fp32 matmul on one thread, GFLOP/s."""
+def _sustained_gflops(run, flop: float, seconds: float) -> float:
+    """GFLOP/s of ``run`` repeated for about ``seconds`` on one thread (after one warm-up
+    call): the same kind of average as an update rate, not the best of a few short calls,
+    which on this shared machine catches brief fast spells (64 against 91 GFLOP/s)."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
-    a, b, out = torch.randn(n, n), torch.randn(n, n), torch.empty(n, n)
-    torch.mm(a, b, out=out)
-    best = float("inf")
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        torch.mm(a, b, out=out)
-        best = min(best, time.perf_counter() - t0)
+    run()
+    count, t0 = 0, time.perf_counter()
+    while (elapsed := time.perf_counter() - t0) < seconds:
+        run()
+        count += 1
     torch.set_num_threads(threads)
-    return 2 * n**3 / best / 1e9
+    return flop * count / elapsed / 1e9
+
+
+def sgemm_gflops(n: int = 1024, seconds: float = 1.0) -> float:
+    """Sustained rate of an ``n^3`` fp32 matmul on one thread, GFLOP/s."""
+    a, b, out = torch.randn(n, n), torch.randn(n, n), torch.empty(n, n)
+    return _sustained_gflops(lambda: torch.mm(a, b, out=out), 2 * n**3, seconds)
+
+
+def update_shape_gflops(n_learners: int = 12, seconds: float = 1.0) -> float:
+    """Sustained rate of the update's own products: ``(N, 100, 180) @ (N, 180, 180)``."""
+    batch, width = DQNConfig().batch_size, DQNConfig().hidden[0]
+    x, w = torch.randn(n_learners, batch, width), torch.randn(n_learners, width, width)
+    out = torch.empty(n_learners, batch, width)
+    return _sustained_gflops(lambda: torch.bmm(x, w, out=out),
+                             2 * n_learners * batch * width**2, seconds)
 
 
 def stacked_rate(n_learners: int, iters: int) -> float:
@@ -213,11 +229,12 @@ def main() -> None:
     runs.update({f"N={n}": (lambda n=n: stacked_rate(n, max(10, 4 * args.steps // n)))
                  for n in args.learners})
     runs["sgemm_gflops"] = sgemm_gflops
+    runs["shape_gflops"] = update_shape_gflops
     best = dict.fromkeys(runs, 0.0)
     for _ in range(args.rounds):
         for name, run in runs.items():
             best[name] = max(best[name], run())
-    sgemm = best.pop("sgemm_gflops")
+    sgemm, shape = best.pop("sgemm_gflops"), best.pop("shape_gflops")
     rates = {k: v for k, v in best.items() if not k.startswith(("S=", "N="))}
     scaling = {k[2:]: v for k, v in best.items() if k.startswith("S=")}
     stacked = {k[2:]: v for k, v in best.items() if k.startswith("N=")}
@@ -234,13 +251,16 @@ def main() -> None:
     for s, v in scaling.items():
         print(f"S={s:>3} seeds in one pass: {v:9.1f} learner-updates/s "
               f"({v / scaling[str(args.seeds[0])]:.2f}x S={args.seeds[0]})")
-    print(f"sgemm (1024^3, one thread): {sgemm:.1f} GFLOP/s; one update {flop / 1e6:.1f} MFLOP")
+    print(f"sgemm (1024^3, one thread, sustained 1 s): {sgemm:.1f} GFLOP/s; the update's "
+          f"own product (12 x 100x180x180 bmm): {shape:.1f} GFLOP/s ({shape / sgemm:.2f} of "
+          f"sgemm); one update {flop / 1e6:.1f} MFLOP")
     for n, v in stacked.items():
         print(f"N={n:>3} stacked learners: {v:9.1f} learner-updates/s = {gflops[n]:.1f} GFLOP/s "
               f"({gflops[n] / sgemm:.2f} of sgemm, {v / rates['sb3_updates_per_s']:.2f}x SB3)")
     if args.json:
         print(json.dumps({**rates, "threads": args.threads, "seeds_scaling": scaling,
                           "stacked_updates_per_s": stacked, "sgemm_gflops": sgemm,
+                          "update_shape_gflops": shape,
                           "update_gflops": gflops[top], "update_gflops_by_learners": gflops,
                           "update_over_sgemm": gflops[top] / sgemm,
                           "stacked_over_sb3": stacked[top] / rates["sb3_updates_per_s"],

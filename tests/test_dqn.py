@@ -98,7 +98,10 @@ def test_stacked_sets_learn_exactly_as_apart():
     a = StackedDQN(4, 2, [(0, 0), (0, 1)], DQNConfig(**cfg))
     b = StackedDQN(4, 2, [(1, 0)], DQNConfig(**cfg))
     _fill(a, 25), _fill(b, 25, seed=1)
-    both = StackedDQN.stack([a, b])  # e.g. two conditions of a stage in one pass
+    # e.g. two conditions of a stage in one pass (as Controller.stack joins them)
+    both = StackedDQN(4, 2, a.entropies + b.entropies, DQNConfig(**cfg))
+    both.set_rows(np.arange(2), a.get_rows(np.arange(2)))
+    both.set_rows(np.arange(2, 3), b.get_rows(np.arange(1)))
     rng = np.random.default_rng(3)
     for _ in range(12):
         active = rng.random(3) < 0.7
@@ -114,5 +117,3 @@ def test_stacked_sets_learn_exactly_as_apart():
         mine, ref = both.get_rows(np.arange(3))[key], a.get_rows(np.arange(2))[key]
         for m, r, o in zip(mine, ref, b.get_rows(np.arange(1))[key], strict=True):
             assert torch.equal(m[:2], r) and torch.equal(m[2:], o)
-    with pytest.raises(ValueError):
-        StackedDQN.stack([a, StackedDQN(4, 2, [(0, 0)], DQNConfig())])

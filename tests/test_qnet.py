@@ -130,7 +130,14 @@ def _aten_adam_step(opt: StackedAdam, grad: torch.Tensor, mask: np.ndarray) -> N
 
 
 @pytest.mark.parametrize("eps", [1e-8, 0.0])
-def test_fused_adam_gives_the_bits_of_the_aten_operations(eps):
+@pytest.mark.parametrize("vml", [True, False], ids=["one-pass", "passes"])
+def test_fused_adam_gives_the_bits_of_the_aten_operations(eps, vml, monkeypatch):
+    from madqn.agents import qnet
+
+    if vml:
+        assert qnet._vml_sqrt_address(), "this torch's MKL root is the one-pass step's"
+    else:  # a torch without MKL's vmsSqrt: the numba passes around torch.sqrt
+        monkeypatch.setattr(qnet, "_vml_sqrt_address", lambda: 0)
     # gradients over 30 decades, so moments go subnormal (the skipped square roots)
     n, p = 5, 3001
     rng = np.random.default_rng(4)
@@ -160,3 +167,35 @@ def test_nan_gradients_propagate_as_in_aten():
     g[3] = float("nan")
     opt.step(g)
     assert torch.isnan(opt.params[3]) and torch.isfinite(opt.params[torch.arange(8) != 3]).all()
+
+
+@pytest.mark.parametrize("lr,betas", [(1e-4, (0.9, 0.999)), (3e-3, (0.8, 0.99))])
+def test_bias_correction_table_equals_the_per_step_aten_factors(lr, betas):
+    opt = StackedAdam(torch.zeros(6), 3, lr=lr, betas=betas)
+    t_all = np.arange(1, 30_001)
+    table_step, table_bc2 = opt._factors(t_all)
+    for n in (1, 3, 7):  # what a step of n learners computed, vector by vector
+        for lo in range(1, 30_001 - n, n):
+            t = torch.arange(lo, lo + n, dtype=torch.float64)
+            step = (lr / (1.0 - betas[0]**t)).to(torch.float32).numpy()
+            bc2 = torch.sqrt(1.0 - betas[1]**t).to(torch.float32).numpy()
+            assert np.array_equal(step, table_step[lo - 1:lo - 1 + n])
+            assert np.array_equal(bc2, table_bc2[lo - 1:lo - 1 + n])
+
+
+def test_row_runs_compute_the_same_rows_as_the_whole_stack():
+    net = StackedMLP(SIZES, seeds=[5, 6, 7, 8, 9])
+    gen = torch.Generator().manual_seed(3)
+    x, g_out = torch.randn(5, 100, 2, generator=gen), torch.randn(5, 100, 4, generator=gen)
+    full_q, inputs = net.forward_cache(x)
+    full_q = full_q.clone()
+    full_grad = torch.zeros(net.numel)
+    net.backward(inputs, g_out, full_grad)
+    runs = [(0, 2), (3, 4)]  # learners 2 and 4 left out
+    q, inputs = net.forward_cache(x, tag="runs", runs=runs)
+    grad = torch.full((net.numel,), 7.0)
+    net.backward(inputs, g_out, grad, runs)
+    rows_in, rows_out = [0, 1, 3], [2, 4]
+    assert torch.equal(q[rows_in], full_q[rows_in]) and not q[rows_out].any()
+    grad, full_grad = grad.view(5, -1), full_grad.view(5, -1)
+    assert torch.equal(grad[rows_in], full_grad[rows_in]) and (grad[rows_out] == 7.0).all()

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from madqn.agents.qnet import StackedAdam, StackedMLP
+from madqn.agents.qnet import StackedAdam, StackedMLP, row_runs
 from madqn.agents.replay import StackedReplay
 
 LOSSES = ("mse", "huber")
@@ -86,23 +86,6 @@ class StackedDQN:
         self._grad_out = torch.zeros(self.n, cfg.batch_size, self.n_actions)
         self._state = torch.empty(self.n, 1, self.state_dim)
 
-    @classmethod
-    def stack(cls, cores: Sequence[StackedDQN]) -> StackedDQN:
-        """One learner set holding every learner of ``cores`` in order (same config, actions
-        and state size): weights, target, Adam moments and steps, replay, epsilon and
-        random generators move over, so each learner goes on exactly as it would alone."""
-        first = cores[0]
-        if any((c.cfg, c.n_actions, c.state_dim) != (first.cfg, first.n_actions,
-                                                      first.state_dim) for c in cores):
-            raise ValueError("only learner sets of one config, action count and state size stack")
-        out = cls(first.n_actions, first.state_dim, [e for c in cores for e in c.entropies],
-                  first.cfg)
-        off = 0
-        for c in cores:
-            out.set_rows(np.arange(off, off + c.n), c.get_rows(np.arange(c.n)))
-            off += c.n
-        return out
-
     # -- acting ---------------------------------------------------------------------------
     def act(self, states: np.ndarray, explore: bool, active: np.ndarray) -> np.ndarray:
         """Epsilon-greedy action index per learner, ``(N,)``, for ``states`` ``(N, state_dim)``.
@@ -135,11 +118,13 @@ class StackedDQN:
         ready = np.asarray(active, bool) & (self.replay.size >= cfg.learning_starts)
         if not ready.any():
             return None
-        # every learner's row is filled (idle rows keep stale data, masked out below)
+        # only ready learners' rows are sampled, computed and stepped: a stacked condition
+        # whose run has ended (or a learner short of data) costs nothing in the update
         s, a, r, s2, term = self.replay.sample_batch(ready)
+        runs = row_runs(ready)
         with torch.no_grad():
-            y = self.td_targets(r, s2, term)
-            q_all, inputs = self.net.forward_cache(s)
+            y = self.td_targets(r, s2, term, runs)
+            q_all, inputs = self.net.forward_cache(s, runs=runs)
             q = q_all.gather(2, a.unsqueeze(2)).squeeze(2)
             diff = q - y
             if cfg.loss == "mse":  # Eq. (4): mean squared TD error per learner
@@ -149,9 +134,8 @@ class StackedDQN:
                 per_learner = F.smooth_l1_loss(q, y, reduction="none").mean(dim=1)
                 d_q = diff.clamp(-1.0, 1.0) / cfg.batch_size
             mask = torch.from_numpy(ready)
-            d_q.mul_(mask.unsqueeze(1))  # idle learners get no gradient
             grad_out = self._grad_out.zero_().scatter_(2, a.unsqueeze(2), d_q.unsqueeze(2))
-            self.net.backward(inputs, grad_out, self.grad)
+            self.net.backward(inputs, grad_out, self.grad, runs)
             self.opt.step(self.grad, ready)
 
             self.learn_steps[ready] += 1
@@ -164,12 +148,14 @@ class StackedDQN:
         return float(per_learner[mask].mean())
 
     @torch.no_grad()
-    def td_targets(self, r: torch.Tensor, s2: torch.Tensor, term: torch.Tensor) -> torch.Tensor:
+    def td_targets(self, r: torch.Tensor, s2: torch.Tensor, term: torch.Tensor,
+                   runs: list[tuple[int, int]] | None = None) -> torch.Tensor:
         """``y = r + gamma (1 - term) max_a Q_target(s2, a)`` (Double DQN: the online
-        argmax evaluated by the target net); r, term ``(N, B)``, s2 ``(N, B, state_dim)``."""
-        q_next_target = self.net.forward(s2, self.target, tag="target")
+        argmax evaluated by the target net); r, term ``(N, B)``, s2 ``(N, B, state_dim)``.
+        ``runs``: the learner rows to compute (:meth:`StackedMLP.forward`); default all."""
+        q_next_target = self.net.forward(s2, self.target, tag="target", runs=runs)
         if self.cfg.double_dqn:
-            a_next = self.net(s2, tag="online").argmax(dim=2, keepdim=True)
+            a_next = self.net(s2, tag="online", runs=runs).argmax(dim=2, keepdim=True)
             q_next = q_next_target.gather(2, a_next).squeeze(2)
         else:
             q_next = q_next_target.max(dim=2).values

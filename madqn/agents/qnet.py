@@ -13,13 +13,19 @@ learner ``k``'s gradient is computed from its own slice only, and stacking more 
 
 :class:`StackedAdam` is Adam with the arithmetic of ``torch.optim.Adam``, a step count
 per learner and a per-learner mask: a learner left out of an update keeps its weights,
-moments and step count bit for bit. Its element-wise work is two compiled passes (moments;
-the step) around aten's square root: the same roundings, in the same order, as the nine
-aten operations it replaces, without their passes over memory or MKL's slow roots of 0.
+moments and step count bit for bit. Its element-wise work is one compiled pass per
+chunk of a row (moments, MKL's square root called as aten calls it, the step) where this
+torch's ``torch.sqrt`` is MKL's ``vmsSqrt``, else two compiled passes around
+``torch.sqrt``: either way the same roundings, in the same order, as the nine aten
+operations it replaces, without their passes over memory or MKL's slow roots of 0.
 """
 
 from __future__ import annotations
 
+import ctypes
+import functools
+import os
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -79,57 +85,71 @@ class StackedMLP:
     def _buffer(self, tag: str, batch: int) -> list[torch.Tensor]:
         """Per-layer output buffers ``(N, batch, out)`` for one use (``tag``), made once."""
         key = (tag, batch)
-        if key not in self._buffers:
-            self._buffers[key] = [torch.empty(self.n, batch, b) for a, b in self.shapes[::2]]
+        if key not in self._buffers:  # zeros: rows of learners left out stay finite
+            self._buffers[key] = [torch.zeros(self.n, batch, b) for a, b in self.shapes[::2]]
         return self._buffers[key]
 
     @torch.no_grad()
     def forward(self, x: torch.Tensor, flat: torch.Tensor | None = None,
-                tag: str = "forward") -> torch.Tensor:
+                tag: str = "forward", runs: Sequence[tuple[int, int]] | None = None
+                ) -> torch.Tensor:
         """``x`` ``(N, B, in)`` -> ``(N, B, out)`` with the parameters in ``flat``.
 
         The result is a buffer reused by the next call with the same ``tag`` and ``B``.
+        ``runs``: compute only learner rows ``lo:hi`` of each ``(lo, hi)`` (default all);
+        the other rows of the result keep what they held.
         """
-        return self.forward_cache(x, flat, tag)[0]
+        return self.forward_cache(x, flat, tag, runs)[0]
 
     __call__ = forward
 
     @torch.no_grad()
     def forward_cache(self, x: torch.Tensor, flat: torch.Tensor | None = None,
-                      tag: str = "cache") -> tuple[torch.Tensor, list[torch.Tensor]]:
+                      tag: str = "cache", runs: Sequence[tuple[int, int]] | None = None
+                      ) -> tuple[torch.Tensor, list[torch.Tensor]]:
         """Forward pass that also returns each layer's input (for :meth:`backward`).
 
         Outputs and inputs are buffers reused by the next call with the same ``tag``.
         """
         ps = self.params if flat is None else self.views(flat)
         bufs = self._buffer(tag, x.shape[1])
+        runs = [(0, self.n)] if runs is None else runs
         inputs = []
         n_layers = len(bufs)
         for i, out in enumerate(bufs):
             inputs.append(x)
-            x = torch.baddbmm(ps[2 * i + 1], x, ps[2 * i], out=out)
-            if i < n_layers - 1:
-                torch.relu_(x)
+            w, b = ps[2 * i], ps[2 * i + 1]
+            # a slice of the batch computes each learner's product exactly as the whole
+            for lo, hi in runs:
+                torch.baddbmm(b[lo:hi], x[lo:hi], w[lo:hi], out=out[lo:hi])
+                if i < n_layers - 1:
+                    torch.relu_(out[lo:hi])
+            x = out
         return x, inputs
 
     @torch.no_grad()
     def backward(self, inputs: list[torch.Tensor], grad_out: torch.Tensor,
-                 grad_flat: torch.Tensor) -> None:
+                 grad_flat: torch.Tensor, runs: Sequence[tuple[int, int]] | None = None
+                 ) -> None:
         """Write ``d loss / d params`` into ``grad_flat`` given ``d loss / d output``.
 
-        inputs: from :meth:`forward_cache`; grad_out: ``(N, B, out)``.
+        inputs: from :meth:`forward_cache`; grad_out: ``(N, B, out)``; ``runs`` as in
+        :meth:`forward` (the gradient rows of the other learners keep what they held).
         """
         grads = self.views(grad_flat)
         bufs = self._buffer("backward", grad_out.shape[1])
-        dz = grad_out
-        for i in reversed(range(len(inputs))):
-            torch.bmm(inputs[i].transpose(1, 2), dz, out=grads[2 * i])
-            torch.sum(dz, dim=1, keepdim=True, out=grads[2 * i + 1])
-            if i > 0:
-                # the input of layer i is relu(z_{i-1}); its positive part passes gradient
-                d_in = bufs[i - 1]
-                torch.bmm(dz, self.params[2 * i].transpose(1, 2), out=d_in)
-                dz = _relu_backward(d_in, inputs[i], 0, grad_input=d_in)
+        runs = [(0, self.n)] if runs is None else runs
+        for lo, hi in runs:
+            dz = grad_out[lo:hi]
+            for i in reversed(range(len(inputs))):
+                x = inputs[i][lo:hi]
+                torch.bmm(x.transpose(1, 2), dz, out=grads[2 * i][lo:hi])
+                torch.sum(dz, dim=1, keepdim=True, out=grads[2 * i + 1][lo:hi])
+                if i > 0:
+                    # the input of layer i is relu(z_{i-1}); its positive part passes gradient
+                    d_in = bufs[i - 1][lo:hi]
+                    torch.bmm(dz, self.params[2 * i][lo:hi].transpose(1, 2), out=d_in)
+                    dz = _relu_backward(d_in, x, 0, grad_input=d_in)
 
 
 def flop_per_update(sizes: Sequence[int], batch: int) -> int:
@@ -164,16 +184,27 @@ def _fma32(typingctx, a, b, c):
     return sig, codegen
 
 
+@njit(inline="always")
+def _moments(gj, mj, vj, w1, b2, c2):
+    """``m = lerp(m, g, w1)``, ``v = b2 v + c2 g^2``, as aten computes them."""
+    return _fma32(w1, gj - mj, mj), _fma32(c2 * gj, gj, vj * b2)
+
+
+@njit(inline="always")
+def _update(pj, mj, vj, root, s, b, eps, v_min):
+    """``p - (m s) / (root / b + eps)``, the denominator ``eps`` where ``v < v_min``."""
+    den = eps if vj < v_min else root / b + eps
+    return pj - (mj * s) / den
+
+
 @njit(cache=True, error_model="numpy")  # IEEE division: x/0 is inf or NaN, as in aten
 def _adam_moments(g, m, v, rows, w1, b2, c2, v_min, sqrt_in):
-    """Pass 1 over learner rows ``rows``: ``m = lerp(m, g, w1)``, ``v = b2 v + c2 g^2``
-    (as aten computes them), and ``sqrt_in = v``, or 1 where ``v < v_min`` (pass 2 does not
-    read those roots: MKL's square root of 0 or of a subnormal is ten times slower)."""
+    """Pass 1 over learner rows ``rows``: the moments, and ``sqrt_in = v``, or 1 where
+    ``v < v_min`` (pass 2 does not read those roots: MKL's square root of 0 or of a
+    subnormal is ten times slower)."""
     for k in rows:
         for j in range(g.shape[1]):
-            gj = g[k, j]
-            m[k, j] = _fma32(w1, gj - m[k, j], m[k, j])
-            vj = _fma32(c2 * gj, gj, v[k, j] * b2)
+            m[k, j], vj = _moments(g[k, j], m[k, j], v[k, j], w1, b2, c2)
             v[k, j] = vj
             sqrt_in[k, j] = np.float32(1.0) if vj < v_min else vj
 
@@ -185,8 +216,78 @@ def _adam_apply(p, m, v, sqrt_v, rows, step_size, bc2_sqrt, eps, v_min):
     for k in rows:
         s, b = step_size[k], bc2_sqrt[k]
         for j in range(p.shape[1]):
-            den = eps if v[k, j] < v_min else sqrt_v[k, j] / b + eps
-            p[k, j] = p[k, j] - (m[k, j] * s) / den
+            p[k, j] = _update(p[k, j], m[k, j], v[k, j], sqrt_v[k, j], s, b, eps, v_min)
+
+
+# aten's mode for MKL's vector square root (aten/src/ATen/cpu/vml.h):
+# VML_HA | VML_FTZDAZ_OFF | VML_ERRMODE_IGNORE
+_VML_MODE = np.int64(0x2 | 0x140000 | 0x100)
+# elements of a row per root call in the one-pass step: its six 16 KB slices stay in the
+# L2 cache between the passes (1.3-1.6x the three passes' rate here; 2048 is as fast)
+SQRT_CHUNK = 4096
+
+
+@functools.cache  # one library lookup and check per process, not per optimiser
+def _vml_sqrt_address() -> int:
+    """Address of MKL's ``vmsSqrt`` (the kernel of ``torch.sqrt`` on float32 here), or 0
+    where this torch has none or its ``torch.sqrt`` gives other bits (a check on floats
+    where MKL's and the IEEE root differ): then the fused step falls back to the passes."""
+    name = {"darwin": "libtorch_cpu.dylib", "win32": "torch_cpu.dll"}.get(
+        sys.platform, "libtorch_cpu.so")
+    try:
+        fn = ctypes.CDLL(os.path.join(os.path.dirname(torch.__file__), "lib", name)).vmsSqrt
+    except (OSError, AttributeError):
+        return 0
+    fn.restype = None
+    fn.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64]
+    x = np.linspace(1.0, 4.0, 4099, dtype=np.float32)
+    mine = np.empty_like(x)
+    fn(x.size, x.ctypes.data, mine.ctypes.data, int(_VML_MODE))
+    same = np.array_equal(mine.view(np.uint32),
+                          torch.sqrt(torch.from_numpy(x)).numpy().view(np.uint32))
+    return int(ctypes.cast(fn, ctypes.c_void_p).value or 0) if same else 0
+
+
+@intrinsic
+def _call_vml(typingctx, fn, n, src, dst, mode):
+    """``fn(n, src, dst, mode)`` for the address ``fn`` of ``vmsSqrt`` (float pointers)."""
+    sig = types.void(fn, n, src, dst, mode)
+
+    def codegen(context, builder, signature, args):
+        fn, n, src, dst, mode = args
+        f32p = ir.PointerType(ir.FloatType())
+        fnty = ir.FunctionType(ir.VoidType(), [ir.IntType(32), f32p, f32p, ir.IntType(64)])
+        builder.call(builder.inttoptr(fn, fnty.as_pointer()),
+                     [builder.trunc(n, ir.IntType(32)), builder.inttoptr(src, f32p),
+                      builder.inttoptr(dst, f32p), mode])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@njit(cache=True, error_model="numpy")
+def _adam_fused(p, g, m, v, rows, w1, b2, c2, step_size, bc2_sqrt, eps, v_min, sqrt_fn,
+                chunk_in, chunk_out):
+    """Pass 1, MKL's root and pass 2 chunk by chunk of ``chunk_in.size`` elements, which
+    stay in the L1 cache between them: the same operations on each element as
+    :func:`_adam_moments`, ``torch.sqrt`` and :func:`_adam_apply`, with half their
+    traffic to memory."""
+    c, width = chunk_in.size, g.shape[1]
+    src, dst = chunk_in.ctypes.data, chunk_out.ctypes.data
+    for k in rows:
+        s, b = step_size[k], bc2_sqrt[k]
+        gk, mk, vk, pk = g[k], m[k], v[k], p[k]
+        for lo in range(0, width, c):
+            n = min(c, width - lo)
+            gc, mc, vc, pc = gk[lo:lo + n], mk[lo:lo + n], vk[lo:lo + n], pk[lo:lo + n]
+            for j in range(n):
+                mj, vj = _moments(gc[j], mc[j], vc[j], w1, b2, c2)
+                mc[j] = mj
+                vc[j] = vj
+                chunk_in[j] = np.float32(1.0) if vj < v_min else vj
+            _call_vml(sqrt_fn, n, src, dst, _VML_MODE)
+            for j in range(n):
+                pc[j] = _update(pc[j], mc[j], vc[j], chunk_out[j], s, b, eps, v_min)
 
 
 def _skip_sqrt_below(beta2: float, eps: float) -> np.float32:
@@ -223,10 +324,28 @@ class StackedAdam:
         self.exp_avg = torch.zeros_like(params)
         self.exp_avg_sq = torch.zeros_like(params)
         self.steps = torch.zeros(n, dtype=torch.int64)
-        self._sqrt_v = torch.empty_like(params).view(n, -1)
-        self._np = tuple(x.view(n, -1).numpy() for x in (params, self.exp_avg,
-                                                          self.exp_avg_sq, self._sqrt_v))
+        self._steps = self.steps.numpy()  # shares memory with ``steps``
+        self._sqrt_fn = _vml_sqrt_address()
+        # the root's buffer: a chunk of a row for the fused step, else every row
+        self._sqrt_v = (torch.empty(2, SQRT_CHUNK) if self._sqrt_fn
+                        else torch.empty_like(params).view(n, -1))
+        self._np = tuple(x.view(n, -1).numpy() for x in (params, self.exp_avg, self.exp_avg_sq))
         self._v_min = _skip_sqrt_below(self.betas[1], self.eps)
+        self._step_size = self._bc2_sqrt = np.empty(0, np.float32)
+
+    def _factors(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``lr / (1 - b1^t)`` and ``sqrt(1 - b2^t)`` (float64, rounded to float32) for step
+        counts ``t``, from a table grown in blocks: the same aten operations on a longer
+        vector give the same bits (``tests/test_qnet.py`` compares them count by count)
+        without the per-call cost of six small tensor operations."""
+        need = int(t.max()) + 1
+        if need > len(self._step_size):
+            size = -(-need // 4096) * 4096
+            tt = torch.arange(size, dtype=torch.float64)
+            b1, b2 = self.betas
+            self._step_size = (self.lr / (1.0 - b1**tt)).to(torch.float32).numpy()
+            self._bc2_sqrt = torch.sqrt(1.0 - b2**tt).to(torch.float32).numpy()
+        return self._step_size[t], self._bc2_sqrt[t]
 
     @torch.no_grad()
     def step(self, grad: torch.Tensor, mask: torch.Tensor | np.ndarray | None = None) -> None:
@@ -241,17 +360,20 @@ class StackedAdam:
         mask = np.ones(n, bool) if mask is None else np.asarray(mask, bool)
         if not mask.any():
             return
-        self.steps += torch.from_numpy(mask.astype(np.int64))
-        t = self.steps.to(torch.float64)
+        self._steps += mask
+        step_size, bc2_sqrt = self._factors(self._steps)
         b1, b2 = self.betas
-        step_size = (self.lr / (1.0 - b1**t)).to(torch.float32).view(n, 1)
-        bc2_sqrt = torch.sqrt(1.0 - b2**t).to(torch.float32).view(n, 1)
-        p, ea, eas, sqrt_v = self._np
+        p, ea, eas = self._np
         rows = np.flatnonzero(mask)
-        f32 = np.float32
-        _adam_moments(grad.view(n, -1).numpy(), ea, eas, rows, f32(1 - b1), f32(b2),
-                      f32(1 - b2), self._v_min, sqrt_v)
+        f32, g = np.float32, grad.view(n, -1).numpy()
+        w1, beta2, c2 = f32(1 - b1), f32(b2), f32(1 - b2)
+        if self._sqrt_fn:
+            chunk_in, chunk_out = self._sqrt_v.numpy()
+            _adam_fused(p, g, ea, eas, rows, w1, beta2, c2, step_size, bc2_sqrt, f32(self.eps),
+                        self._v_min, self._sqrt_fn, chunk_in, chunk_out)
+            return
+        sqrt_v = self._sqrt_v.numpy()
+        _adam_moments(g, ea, eas, rows, w1, beta2, c2, self._v_min, sqrt_v)
         for lo, hi in row_runs(mask):  # aten's sqrt (MKL's, not IEEE-rounded): keep its bits
             torch.sqrt(self._sqrt_v[lo:hi], out=self._sqrt_v[lo:hi])
-        _adam_apply(p, ea, eas, sqrt_v, rows, step_size.view(n).numpy(),
-                    bc2_sqrt.view(n).numpy(), f32(self.eps), self._v_min)
+        _adam_apply(p, ea, eas, sqrt_v, rows, step_size, bc2_sqrt, f32(self.eps), self._v_min)
