@@ -38,9 +38,10 @@ class Stage:
     data: its runs are logged (summaries, MCAP); figures and tables read only these.
     robot: what it drives: ``cc`` (the simulator), ``nylon`` (the hardware robot, or its
     twin), ``nitinol`` (the miniature robot), or ``None`` (it only reads summaries).
-    cost_s: its rough compute time at the default sizes on a 2-core machine (a cold
-    ``make figures``, README "Speed"); it only orders the parallel prefetch, longest
-    path first, and changes no result.
+    cost_s: its rough compute time at the default sizes on a 2-core machine (the cold
+    ``make figures`` at commit 5ce51ce, README "Speed"; foam's scaled by the 0.87 its
+    row-run updates measured since); it only orders the parallel prefetch, longest path
+    first, and changes no result.
     """
 
     name: str
@@ -52,15 +53,15 @@ class Stage:
 
 STAGES: dict[str, Stage] = {s.name: s for s in (
     Stage("sim_train", "Fig. 5: MADQN and DQN trained on the CC simulator", robot="cc",
-          cost_s=400),
-    Stage("hw_train", "Fig. 6: training on the robot", cost_s=280),
+          cost_s=370),
+    Stage("hw_train", "Fig. 6: training on the robot", cost_s=265),
     Stage("trajectory", "Fig. 7: path tracking, shielded and not, against baselines",
-          cost_s=120),
-    Stage("payload", "Figs. 8-9: point and path tracking under tip payloads", cost_s=100),
-    Stage("foam", "Fig. 10: contact with the foam", cost_s=380),
-    Stage("collision", "Fig. 11: the rod pushing the robot mid-path", cost_s=220),
-    Stage("nitinol", "Fig. 12: the miniature nitinol robot", robot="nitinol", cost_s=700),
-    Stage("shield_sweep", "shield sensitivity to K and beta", cost_s=200),
+          cost_s=85),
+    Stage("payload", "Figs. 8-9: point and path tracking under tip payloads", cost_s=75),
+    Stage("foam", "Fig. 10: contact with the foam", cost_s=275),
+    Stage("collision", "Fig. 11: the rod pushing the robot mid-path", cost_s=190),
+    Stage("nitinol", "Fig. 12: the miniature nitinol robot", robot="nitinol", cost_s=180),
+    Stage("shield_sweep", "shield sensitivity to K and beta", cost_s=130),
     # probes the noiseless model itself, so it is not recorded from a robot
     Stage("jacobian", "the twin's Jacobian against the CC model's, per payload", robot=None),
     Stage("figures", "every figure and the results tables", data=False, robot=None),

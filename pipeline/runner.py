@@ -20,7 +20,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from omegaconf import DictConfig, OmegaConf
 
 from pipeline import cache as cache_mod
-from pipeline import registry
+from pipeline import cores, registry
 from pipeline.progress import quiet_libraries
 from pipeline.registry import STAGE_NAMES, StageModule
 
@@ -158,7 +158,8 @@ class Resolver:
         A stage started while no other runs gets every core's torch threads, stages started
         side by side a share; a stage too short to matter (under a twentieth of the
         longest path starting with it) does not start beside a longer one, which would
-        cost that one its second thread for the whole of its run.
+        cost that one its second thread for the whole of its run. A stage left running
+        alone takes the freed core within a second (:mod:`pipeline.cores`).
         """
         missing = [s for s in self.upstream_closure(name)
                    if self.cache.lookup(s, self.key(s)) is None]
@@ -170,7 +171,10 @@ class Resolver:
         done: set[str] = set()
         running: dict = {}
         ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        n_running = ctx.RawValue("i", 0)  # read by the workers' control loops
+        follow = n_running if int(self.cfg.threads) <= 0 else None
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=cores.follow,
+                                 initargs=(follow,)) as pool:
             while len(done) < len(missing):
                 ready = [s for s in missing
                          if s not in done and s not in running.values() and deps[s] <= done]
@@ -179,6 +183,7 @@ class Resolver:
                 for s in picks:
                     fut = pool.submit(_compute_in_worker, self.cfg, s, self.code, threads)
                     running[fut] = s
+                n_running.value = len(running)
                 finished, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for fut in finished:
                     fut.result()  # re-raises a stage's error here

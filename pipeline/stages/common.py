@@ -19,6 +19,7 @@ from madqn.plant import Observation, Plant, make_plant
 from madqn.run import Condition, RunResult, run_stacked
 from madqn.shield import OFF, ShieldConfig
 from madqn.task import make_trajectory
+from pipeline import cores
 from pipeline.cache import Entry
 from pipeline.progress import Progress
 from pipeline.progress import wanted as progress_wanted
@@ -40,6 +41,7 @@ class TaggedRecorder:
         self.recorder.on_step({**row, **self.tags}, obs)
         if self.progress is not None:
             self.progress.step()
+        cores.poll()
 
     def on_episode(self, row: dict) -> None:
         self.recorder.on_episode({**row, **self.tags})
