@@ -135,6 +135,9 @@ def test_fused_adam_gives_the_bits_of_the_aten_operations(eps, vml, monkeypatch)
     from madqn.agents import qnet
 
     if vml:
+        if not torch.backends.mkl.is_available():
+            pytest.skip("this torch has no MKL: the one-pass step does not run")
+        # with MKL (the pinned x86_64 build) the one-pass step must be the one taken
         assert qnet._vml_sqrt_address(), "this torch's MKL root is the one-pass step's"
     else:  # a torch without MKL's vmsSqrt: the numba passes around torch.sqrt
         monkeypatch.setattr(qnet, "_vml_sqrt_address", lambda: 0)
