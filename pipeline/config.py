@@ -225,7 +225,7 @@ class Config:
     # seeds per stage, all in one pass where the controller allows
     seed: int = 0  # first seed; a stage runs seeds seed .. seed + seeds - 1
     threads: int = 0  # torch threads per stage process; 0: the cores shared out (runner)
-    jobs: int = 2  # stages computed side by side (processes); 1 runs them in a row
+    jobs: int = 2  # stages (and figures) computed side by side (processes); 1: in a row
     stack_slots: int = STACK_SLOTS  # seed slots per stacked pass of a stage's conditions
     sim_train: SimTrainConf = field(default_factory=SimTrainConf)
     hw_train: HwTrainConf = field(default_factory=HwTrainConf)

@@ -63,7 +63,9 @@ def draw_all(ctx: StageContext) -> dict:
     from pipeline.figures import make_all
 
     summaries = load(ctx)
-    made = list(make_all(summaries, ctx.workdir)) + tables(ctx, summaries)
+    # the stage runs alone at the pipeline's end: its figures take the stage processes
+    made = make_all(summaries, ctx.workdir, jobs=int(ctx.cfg.jobs),
+                    meanwhile=lambda: tables(ctx, summaries))
     return {"files": sorted(Path(p).name for p in made)}
 
 

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from pipeline import figures
-from pipeline.figures import fig05_rewards, style
+from pipeline.figures import style
 from pipeline.figures import panels as pn
 from pipeline.paper import load_reported
 from pipeline.summaries import Summary, recorded
@@ -230,11 +230,14 @@ def test_missing_stages_are_skipped(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-def test_figures_are_deterministic(summaries, tmp_path):
-    first = fig05_rewards.make(summaries, tmp_path / "a")
-    second = fig05_rewards.make(summaries, tmp_path / "b")
-    for a, b in zip(first, second, strict=True):
-        assert a.read_bytes() == b.read_bytes(), a.name
+def test_figures_drawn_side_by_side_are_those_drawn_in_a_row(summaries, tmp_path):
+    serial = figures.make_all(summaries, tmp_path / "a", meanwhile=lambda: [Path("t.md")])
+    parallel = figures.make_all(summaries, tmp_path / "b", jobs=2,
+                                meanwhile=lambda: [Path("t.md")])
+    assert serial[-1] == parallel[-1] == Path("t.md")  # the tables' files follow
+    assert sorted(p.name for p in serial) == sorted(p.name for p in parallel)
+    for a in serial[:-1]:  # deterministic, and the same from another process
+        assert a.read_bytes() == (tmp_path / "b" / a.name).read_bytes(), a.name
 
 
 # ---------------------------------------------------------------- the figures as read
