@@ -20,8 +20,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from pipeline import figures
-from pipeline.figures import style
 from pipeline.figures import panels as pn
+from pipeline.figures import style
 from pipeline.paper import load_reported
 from pipeline.summaries import Summary, recorded
 

@@ -34,6 +34,15 @@ FIGURES: dict[str, ModuleType] = {m.NAME: m for m in (
     fig_shield_sensitivity, fig_jacobian, fig_reproduced_vs_reported)}
 
 
+# drawing seconds at the paper's sizes (one process, a 2-core machine, PNG and PDF); they
+# only order the parallel drawing, slowest first, and change no file
+COST: dict[str, float] = {
+    "fig_reproduced_vs_reported": 4.6, "fig10_foam": 4.0, "fig07_trajectory": 3.9,
+    "fig12_nitinol": 3.1, "fig09_payload_trajectory": 2.6, "fig11_collision": 2.4,
+    "fig06_hw_training": 2.3, "fig05_rewards": 2.0, "fig08_payload_point": 1.8,
+    "fig_jacobian": 1.6, "fig_shield_sensitivity": 1.1}
+
+
 def make_all(summaries: Mapping[str, Summary], out_dir: str | Path, jobs: int = 1,
              meanwhile: Callable[[], list[Path]] | None = None) -> list[Path]:
     """Draw every figure whose stages are present; return the files written.
@@ -51,14 +60,9 @@ def make_all(summaries: Mapping[str, Summary], out_dir: str | Path, jobs: int = 
         return made + (meanwhile() if meanwhile else [])
     with ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn")) as pool:
         futures = [pool.submit(_make, m.NAME, _inputs(m, summaries), out_dir)
-                   for m in sorted(present, key=lambda m: -COST[m.NAME])]
+                   for m in sorted(present, key=lambda m: -COST.get(m.NAME, 1.0))]
         more = meanwhile() if meanwhile else []
         return made + [path for f in futures for path in f.result()] + more
-
-
-# rough drawing seconds at the paper's sizes (this machine, one process); they only
-# order the parallel drawing, slowest first
-COST: dict[str, float] = dict.fromkeys(FIGURES, 1.0)
 
 
 def _inputs(module: ModuleType, summaries: Mapping[str, Summary]) -> dict[str, Summary]:
