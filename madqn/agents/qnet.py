@@ -269,7 +269,7 @@ def _call_vml(typingctx, fn, n, src, dst, mode):
 def _adam_fused(p, g, m, v, rows, w1, b2, c2, step_size, bc2_sqrt, eps, v_min, sqrt_fn,
                 chunk_in, chunk_out):
     """Pass 1, MKL's root and pass 2 chunk by chunk of ``chunk_in.size`` elements, which
-    stay in the L1 cache between them: the same operations on each element as
+    stay in the L2 cache between them (``SQRT_CHUNK``): the same operations on each element as
     :func:`_adam_moments`, ``torch.sqrt`` and :func:`_adam_apply`, with half their
     traffic to memory."""
     c, width = chunk_in.size, g.shape[1]
