@@ -1,13 +1,12 @@
 """Figures from synthetic summaries (every file is written, skipped stages are skipped,
 labels come from the summaries) and from the shipped recorded set (what a machine can
 check of a figure a reader reads: panel letters, legends off the data, every legend
-entry drawn, one look per controller). ``synthetic_summaries`` is the shared factory of
-the figure and table tests."""
+entry drawn, one look per controller). The synthetic summaries come from
+``tests/synthetic.py``, shared with the table tests."""
 
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -18,198 +17,12 @@ from matplotlib.collections import PolyCollection
 from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from synthetic import synthetic_summaries, track
 
 from pipeline import figures
 from pipeline.figures import panels as pn
 from pipeline.figures import style
-from pipeline.paper import load_reported
 from pipeline.summaries import Summary, recorded
-
-SEED_FACTOR = {0: 0.95, 1: 1.0, 2: 1.05}  # mean exactly 1: seed means equal the levels
-PATTERN = np.sqrt([0.5, 1.5])  # RMS exactly 1 over any even number of samples
-DT_S = 0.05
-STEP_COLUMNS = [
-    "seed", "episode", "step", "t_s", "phase", "target_x_mm", "target_y_mm", "tip_x_mm",
-    "tip_y_mm", "tip_z_mm", "true_tip_x_mm", "true_tip_y_mm", "error_mm", "delta_x_mm",
-    "delta_y_mm", "chosen_pitch_mm", "chosen_yaw_mm", "action_pitch_mm", "action_yaw_mm",
-    "boundary_pitch_mm", "boundary_yaw_mm", "reward_pitch", "reward_yaw", "q_pitch_mm",
-    "q_yaw_mm", "contact_N", "payload_g", "epsilon"]
-Levels = Mapping[tuple[str, str], float]
-
-
-def _path(shape: str, n: int) -> np.ndarray:
-    """A target path ``(n, 2)`` in mm."""
-    u = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    if shape == "infinity":
-        return np.c_[10 * np.sin(u), 5 * np.sin(2 * u)]
-    if shape.startswith("y"):
-        return np.c_[np.linspace(-15, 15, n), np.full(n, float(shape[1:]))]
-    if shape == "square":
-        return np.c_[10 * np.clip(2 * np.cos(u), -1, 1), 10 * np.clip(2 * np.sin(u), -1, 1)]
-    return np.c_[10 * np.cos(u), 10 * np.sin(u)]
-
-
-def _steps(target_mm: np.ndarray, error_mm: np.ndarray, phase: list[str], seed: int,
-           **columns: object) -> pd.DataFrame:
-    """Step rows whose tip sits ``error_mm`` away from the target."""
-    n = len(error_mm)
-    angle = np.linspace(0, 14 * np.pi, n)
-    tip = target_mm + error_mm[:, None] * np.c_[np.cos(angle), np.sin(angle)]
-    data: dict[str, object] = dict.fromkeys(STEP_COLUMNS, 0.0)
-    data.update(seed=seed, episode=0, step=np.arange(n), t_s=np.arange(n) * DT_S,
-                phase=phase, target_x_mm=target_mm[:, 0], target_y_mm=target_mm[:, 1],
-                tip_x_mm=tip[:, 0], tip_y_mm=tip[:, 1], true_tip_x_mm=tip[:, 0],
-                true_tip_y_mm=tip[:, 1], error_mm=error_mm, epsilon=0.01, **columns)
-    return pd.DataFrame(data)
-
-
-def _episodes(final_mm: np.ndarray, steps: np.ndarray, seed: int,
-              **columns: object) -> pd.DataFrame:
-    """Episode rows with the given final errors and step counts."""
-    n = len(final_mm)
-    return pd.DataFrame({
-        "seed": seed, "episode": np.arange(n), "steps": steps, "final_error_mm": final_mm,
-        "episode_error_mm": final_mm,
-        "mean_error_mm": final_mm, "reward_pitch": -10 * final_mm, "reward_yaw": -12 * final_mm,
-        "terminated": True, "wall_s": 0.01 * steps, "sim_s": DT_S * steps, **columns})
-
-
-def _track(stage: str, condition: str, shape: str, level: float, controller: str,
-           shield: bool, n: int = 40, **extra: object) -> tuple[list, list]:
-    """A tracked path with ``n`` track steps of RMS ``level`` after a 4-step lead-in of
-    large error (which no metric may count)."""
-    steps, episodes = [], []
-    for seed, factor in SEED_FACTOR.items():
-        cols = dict(stage=stage, condition=condition, controller=controller, shield=shield,
-                    **extra)
-        error = np.r_[np.full(4, 10.0), level * factor * np.resize(PATTERN, n)]
-        target = np.r_[np.repeat(_path(shape, n)[:1], 4, axis=0), _path(shape, n)]
-        steps.append(_steps(target, error, ["lead_in"] * 4 + ["track"] * n, seed, **cols))
-        episodes.append(_episodes(error[-1:], np.array([n + 4]), seed, **cols))
-    return steps, episodes
-
-
-def _points(stage: str, condition: str, level: float, controller: str, shield: bool,
-            n: int = 20, **extra: object) -> tuple[list, list]:
-    """Point episodes whose final errors have RMS ``level`` (one step row per episode)."""
-    steps, episodes = [], []
-    for seed, factor in SEED_FACTOR.items():
-        cols = dict(stage=stage, condition=condition, controller=controller, shield=shield,
-                    **extra)
-        final = level * factor * np.resize(PATTERN, n)
-        ep = _episodes(final, np.full(n, 50), seed, **cols)
-        st = _steps(np.tile([10.0, 8.0], (n, 1)), final, ["point"] * n, seed, **cols)
-        steps.append(st.assign(episode=np.arange(n)))
-        episodes.append(ep)
-    return steps, episodes
-
-
-def _training(stage: str, levels: Levels, hw: Mapping) -> Summary:
-    """MADQN falls through the reported windowed RMS values; DQN stays high."""
-    windows = hw["madqn_rms_after_episodes"]
-    madqn = np.repeat([float(v) for v in windows.values()], 25)
-    madqn = np.r_[madqn, np.full(100 - len(madqn), float(hw["madqn_rolling_error_after_100"]))]
-    steps, episodes = [], []
-    for controller, curve, length in (("madqn", madqn, 60), ("dqn", None, 200)):
-        if curve is None:
-            curve = np.full(100, levels.get((stage, controller), 1.5))
-        for seed, factor in SEED_FACTOR.items():
-            cols = dict(stage=stage, condition=controller, controller=controller, shield=False)
-            episodes.append(_episodes(curve * factor, np.full(100, length), seed, **cols))
-            steps.append(_steps(np.tile([10.0, -10.0], (100, 1)), curve * factor,
-                                ["train"] * 100, seed, **cols).assign(episode=np.arange(100)))
-    return Summary(pd.concat(steps, ignore_index=True), pd.concat(episodes, ignore_index=True))
-
-
-def _summary(parts: list[tuple[list, list]], meta: dict | None = None) -> Summary:
-    steps = [s for p in parts for s in p[0]]
-    episodes = [e for p in parts for e in p[1]]
-    return Summary(pd.concat(steps, ignore_index=True), pd.concat(episodes, ignore_index=True),
-                   meta or {})
-
-
-def _collision(rep: Mapping, level: float) -> Summary:
-    """A 500 s circle at 1 Hz; one peak of the reported size inside each contact window."""
-    starts, duration = rep["contact_start_s"], rep["contact_duration_s"]
-    steps, episodes = [], []
-    for seed, factor in SEED_FACTOR.items():
-        t_s = np.arange(500.0)
-        error = np.full(t_s.size, level)
-        force = np.zeros(t_s.size)
-        for start, peak in zip(starts, rep["max_error_during_contact"], strict=True):
-            inside = (t_s >= start) & (t_s <= start + duration)
-            force[inside] = rep["force_N"]
-            error[int(start) + 10] = peak * factor
-        cols = dict(stage="collision", condition="circle/rod", controller="madqn", shield=True,
-                    trajectory="circle")
-        steps.append(_steps(_path("circle", t_s.size), error, ["track"] * t_s.size, seed,
-                            **cols).assign(t_s=t_s, contact_N=force))
-        episodes.append(_episodes(error[-1:], np.array([t_s.size]), seed, **cols))
-    return Summary(pd.concat(steps, ignore_index=True), pd.concat(episodes, ignore_index=True),
-                   {"rod_contacts_s": [[s, duration] for s in starts],
-                    "rod_force_N": rep["force_N"]})
-
-
-def synthetic_summaries(levels: Levels | None = None) -> dict[str, Summary]:
-    """Every stage, three seeds, short runs; seed-mean RMS equals the reported value
-    unless ``levels[(stage, condition)]`` overrides it (then that level in mm)."""
-    rep, lv = load_reported(), dict(levels or {})
-
-    def at(stage: str, condition: str, default: float) -> float:
-        return lv.get((stage, condition), default)
-
-    traj = [_track("trajectory", f"{shape}/{sh}", shape, at("trajectory", f"{shape}/{sh}",
-                                                              rep["trajectory"][sh][shape]["rms"]),
-                   "madqn", sh == "shield", trajectory=shape)
-            for sh in ("shield", "no_shield") for shape in ("circle", "square", "infinity")]
-    pay = [_points("payload", f"point/{g}g", at("payload", f"point/{g}g", v), "madqn", True,
-                   payload_g=float(g)) for g, v in rep["payload"]["point_rms"].items()]
-    pay += [_track("payload", f"{shape}/{c}", shape, at("payload", f"{shape}/{c}", v), c,
-                   c == "madqn", trajectory=shape, payload_g=30.0)
-            for c, shapes in rep["payload"]["trajectory_30g"].items()
-            for shape, v in shapes.items()]
-    # the open-loop KMOC reading, no report of its own: twice the closed loop's
-    pay += [_track("payload", f"{shape}/kmoc_open", shape,
-                   at("payload", f"{shape}/kmoc_open", 2 * v), "kmoc_open", False,
-                   trajectory=shape, payload_g=30.0)
-            for shape, v in rep["payload"]["trajectory_30g"]["kmoc"].items()]
-    foam_rms = {**rep["foam"]["shield_point_rms"],
-                "10,16": rep["foam"]["shield_point_max_10_16"] / PATTERN.max()}
-    foam = [_points("foam", f"point/{t}/{sh}", at("foam", f"point/{t}/{sh}", v * scale),
-                    "madqn", sh == "shield", target=t)
-            for t, v in foam_rms.items() for sh, scale in (("shield", 1.0), ("no_shield", 2.0))]
-    for line, v in rep["foam"]["shield_line_rms"].items():
-        foam += [_track("foam", f"line/{line}/{c}", line, at("foam", f"line/{line}/{c}", v * k),
-                        c.split("_")[0], c == "madqn_shield", line=line)
-                 for c, k in (("madqn_shield", 1.0), ("madqn_no_shield", 1.6), ("kmoc", 2.0))]
-        foam += [_track("foam", f"line/{line}/kmoc_open", line,
-                        at("foam", f"line/{line}/kmoc_open", v * 3.0), "kmoc_open", False,
-                        line=line)]
-    nit = [_track("nitinol", f"{shape}/{c}", shape, at("nitinol", f"{shape}/{c}",
-                                                       rep["nitinol"][c][shape]), c, c == "madqn",
-                  trajectory=shape, payload_g=10.0)
-           for c in ("madqn", "kmoc") for shape in ("circle", "square")]
-    nit += [_track("nitinol", f"{shape}/kmoc_open", shape,
-                   at("nitinol", f"{shape}/kmoc_open", 2 * rep["nitinol"]["kmoc"][shape]),
-                   "kmoc_open", False, trajectory=shape, payload_g=10.0)
-            for shape in ("circle", "square")]
-    sweep = [_track("shield_sweep", f"K={k:g}/beta={b:g}", "circle", 0.2 + 0.05 * k + b,
-                    "madqn", True, K_mm=float(k), beta=b) for k in (1, 2, 4) for b in (0.05, 0.1)]
-    return {"sim_train": _training("sim_train", lv, rep["hw_train"]),
-            "hw_train": _training("hw_train", lv, rep["hw_train"]),
-            "trajectory": _summary(traj), "payload": _summary(pay), "foam": _summary(foam),
-            "collision": _collision(rep["collision"], at("collision", "circle/rod", 0.2)),
-            "nitinol": _summary(nit), "shield_sweep": _summary(sweep),
-            "jacobian": _jacobian()}
-
-
-def _jacobian() -> Summary:
-    """Jacobian-probe rows: the CC model's error grows with bend and payload."""
-    bend = np.repeat(np.linspace(0.0, 80.0, 5), 4)
-    rows = [pd.DataFrame({"seed": 0, "payload_g": g, "bend_deg": bend,
-                          "jacobian_error": 0.05 + 0.001 * g + 0.0005 * bend})
-            for g in (0.0, 10.0, 30.0)]
-    return Summary(pd.concat(rows, ignore_index=True), pd.DataFrame(), {})
 
 
 @pytest.fixture(scope="module")
@@ -406,7 +219,7 @@ def test_open_loop_kmoc_is_drawn_when_present_and_skipped_when_absent(summaries)
     closed_only = full.steps[full.steps["controller"] != "kmoc_open"]
     payload = Summary(closed_only, full.episodes[full.episodes["controller"] != "kmoc_open"])
     assert not any(e.startswith("KMOC, open loop") for e in entries(payload))
-    steps, episodes = _track("payload", "circle/kmoc_open", "circle", 0.5, "kmoc_open", False,
+    steps, episodes = track("payload", "circle/kmoc_open", "circle", 0.5, "kmoc_open", False,
                              trajectory="circle", payload_g=30.0)
     with_open = Summary(pd.concat([payload.steps, *steps], ignore_index=True),
                         pd.concat([payload.episodes, *episodes], ignore_index=True))

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 # the factory is shared with the figure tests (tests/ is on sys.path under pytest)
-from test_figures import synthetic_summaries
+from synthetic import synthetic_summaries
 
 from pipeline import paper
 from pipeline import results_tables as tables

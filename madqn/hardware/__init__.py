@@ -2,7 +2,8 @@
 RemotePlant client (DESIGN section 7).
 
 See docs/hardware-protocol.md for the protocol and docs/hardware.md for usage. Names are
-imported on first use, so that ``python -m madqn.hardware.server`` runs its module once.
+imported on first use, so that ``python -m madqn.hardware.server`` does not find its module
+imported before it runs (runpy's warning).
 """
 
 from __future__ import annotations
