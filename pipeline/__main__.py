@@ -4,6 +4,9 @@ Stages: sim_train, hw_train, trajectory, payload, foam, collision, nitinol, shie
 figures, tables, all. Upstream stages are pulled from the cache, or computed if missing.
 Every value is checked first (:mod:`pipeline.validate`): a bad one is refused with one
 line on stderr naming the key and the rule, exit status 2, before anything is computed.
+With ``plant=remote``, a robot server that cannot be reached or refuses the link is
+reported in one line with what to check, exit status 3 (in a multirun the launcher
+reports it, traceback and all).
 """
 
 import sys
@@ -15,11 +18,13 @@ from pipeline.config import register
 
 register()
 EXIT_INVALID = 2
+EXIT_LINK = 3
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
     from madqn.validate import InvalidValue
     from pipeline.validate import validate
@@ -33,7 +38,30 @@ def main(cfg: DictConfig) -> None:
     from pipeline.runner import run
 
     quiet_libraries()  # after Hydra set up logging: the pipeline's lines only
-    run(cfg)
+    # a sweep's launcher reports a failed job with its traceback (SLURM: the job's log)
+    if cfg.plant.kind != "remote" or HydraConfig.get().mode == RunMode.MULTIRUN:
+        run(cfg)
+        return
+    from madqn.hardware.client import RemoteError
+
+    try:
+        run(cfg)
+    except (ConnectionError, RemoteError) as exc:
+        p = cfg.plant
+        print(f"error: the robot link to {p.host}:{p.port}: {exc}\n  {_link_hint(exc, p.port)}",
+              file=sys.stderr)
+        sys.exit(EXIT_LINK)
+
+
+def _link_hint(exc: Exception, port: int) -> str:
+    """What to check for a link that failed with ``exc``."""
+    code = getattr(exc, "code", None)
+    if code is None:  # nothing answered, or the TLS handshake failed
+        return (f"is a robot server listening there? (python -m madqn.hardware.server "
+                f"--plant twin --port {port}; docs/hardware.md)")
+    if code in ("unauthorized", "rate_limited"):
+        return "plant.token must be the server's --token (docs/hardware.md)"
+    return "the server's error codes are in docs/hardware-protocol.md"
 
 
 if __name__ == "__main__":

@@ -91,6 +91,9 @@ def _plant(c: dict) -> None:
     p = c["plant"]
     v.check_choice("plant.kind", p["kind"], PLANT_KINDS)
     v.check_int("plant.port", p["port"], 1, 65535)
+    if p["kind"] == "remote" and c["seeds"] != 1:
+        raise InvalidValue("seeds", "plant=remote drives one physical robot: run with seeds=1",
+                           c["seeds"])
     v.check_number("plant.connect_timeout_s", p["connect_timeout_s"], 0.0, lo_open=True)
     v.check_number("plant.read_timeout_s", p["read_timeout_s"], 0.0, lo_open=True)
     v.check_choice("robot.model", c["robot"]["model"], ROBOT_MODELS)

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -205,3 +206,37 @@ def test_server_killed_mid_run_leaves_a_readable_log(served, tmp_path):
     remote.close()
     steps = read_steps(log)
     assert 40 <= len(steps) <= 42 and steps["step"].iloc[-1] >= 40
+
+
+def _pipeline_remote(tmp_path, port: int, *overrides: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pipeline", "stage=hw_train", "profile=smoke",
+                           "seeds=1", "plant=remote", f"plant.port={port}",
+                           "plant.connect_timeout_s=1", f"cache.dir={tmp_path}/cache",
+                           f"hydra.run.dir={tmp_path}/out", *overrides],
+                          cwd=Path(__file__).resolve().parents[1], capture_output=True,
+                          text=True, timeout=120)
+
+
+@pytest.mark.timeout(180)
+def test_pipeline_says_what_to_check_when_no_server_answers(tmp_path):
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = _pipeline_remote(tmp_path, port)
+    assert out.returncode == 3, out.stderr[-2000:]
+    assert "Traceback" not in out.stderr
+    assert f"error: the robot link to 127.0.0.1:{port}: cannot reach" in out.stderr
+    assert f"madqn.hardware.server --plant twin --port {port}" in out.stderr
+
+
+@pytest.mark.timeout(180)
+def test_pipeline_names_the_token_when_the_server_refuses_it(tmp_path):
+    proc, port = serve("twin", "--token", "right")
+    try:
+        out = _pipeline_remote(tmp_path, port, "plant.token=wrong")
+    finally:
+        proc.kill()
+        proc.wait(5)
+    assert out.returncode == 3, out.stderr[-2000:]
+    assert "Traceback" not in out.stderr and "unauthorized" in out.stderr
+    assert "plant.token must be the server's --token" in out.stderr

@@ -92,6 +92,7 @@ def test_default_and_smoke_configs_pass(make_cfg):
     (["stage=payload", "payload.payloads_g=[0,-10]"], "payload.payloads_g[1]"),
     (["stage=trajectory", "shield.K_mm=-1"], "shield.K_mm"),
     (["stage=sim_train", "seeds=0"], "seeds"),
+    (["stage=trajectory", "plant=remote"], "seeds"),  # one robot, three seeds
     (["stage=trajectory", "stack_slots=0"], "stack_slots"),
     (["stage=hw_train", "hw_train.target_mm=[1,2,3]"], "hw_train.target_mm"),
     (["stage=schema"], "stage"),
