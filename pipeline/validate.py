@@ -38,7 +38,7 @@ def validate(cfg: DictConfig, choices: Mapping[str, Any] | None = None,
     choices: the defaults-list group choices (``HydraConfig.runtime.choices``), to refuse
     a group option that is a schema rather than a config (``stage=schema``).
     """
-    from pipeline.registry import STAGE_NAMES
+    from pipeline.registry import STAGE_NAMES, STAGES
 
     for group, choice in (choices or {}).items():
         if choice in NOT_OPTIONS:
@@ -68,6 +68,11 @@ def validate(cfg: DictConfig, choices: Mapping[str, Any] | None = None,
     for stage in sorted(stages_of(cfg, c["stage"]["name"]) if stages is None else stages):
         if stage in STAGE_RULES:
             STAGE_RULES[stage](c, reach)
+        # a stage driving the robot runs one plant per seed (calibrate drives one)
+        if (c["plant"]["kind"] == "remote" and c["seeds"] != 1
+                and STAGES[stage].robot in ("nylon", "nitinol")):
+            raise InvalidValue("seeds", f"plant=remote drives one physical robot, and stage "
+                               f"{stage} runs one per seed: run with seeds=1", c["seeds"])
 
 
 def _finite(node: Any, key: str) -> None:
@@ -91,9 +96,6 @@ def _plant(c: dict) -> None:
     p = c["plant"]
     v.check_choice("plant.kind", p["kind"], PLANT_KINDS)
     v.check_int("plant.port", p["port"], 1, 65535)
-    if p["kind"] == "remote" and c["seeds"] != 1:
-        raise InvalidValue("seeds", "plant=remote drives one physical robot: run with seeds=1",
-                           c["seeds"])
     v.check_number("plant.connect_timeout_s", p["connect_timeout_s"], 0.0, lo_open=True)
     v.check_number("plant.read_timeout_s", p["read_timeout_s"], 0.0, lo_open=True)
     v.check_choice("robot.model", c["robot"]["model"], ROBOT_MODELS)
