@@ -5,7 +5,7 @@ figures, tables, all. Upstream stages are pulled from the cache, or computed if 
 Every value is checked first (:mod:`pipeline.validate`): a bad one is refused with one
 line on stderr naming the key and the rule, exit status 2, before anything is computed.
 With ``plant=remote``, a robot server that cannot be reached or refuses the link is
-reported in one line with what to check, exit status 3 (in a multirun the launcher
+reported in two lines, the error and what to check, exit status 3 (in a multirun the launcher
 reports it, traceback and all).
 """
 
@@ -38,15 +38,14 @@ def main(cfg: DictConfig) -> None:
     from pipeline.runner import run
 
     quiet_libraries()  # after Hydra set up logging: the pipeline's lines only
-    # a sweep's launcher reports a failed job with its traceback (SLURM: the job's log)
-    if cfg.plant.kind != "remote" or HydraConfig.get().mode == RunMode.MULTIRUN:
-        run(cfg)
-        return
     from madqn.hardware.client import RemoteError
 
     try:
         run(cfg)
     except (ConnectionError, RemoteError) as exc:
+        # a sweep's launcher reports a failed job with its traceback (SLURM: the job's log)
+        if cfg.plant.kind != "remote" or HydraConfig.get().mode == RunMode.MULTIRUN:
+            raise
         p = cfg.plant
         print(f"error: the robot link to {p.host}:{p.port}: {exc}\n  {_link_hint(exc, p.port)}",
               file=sys.stderr)
