@@ -45,7 +45,8 @@ GROUP_COLUMNS = ["stage", "condition", "controller", "seed", "shield", "line", "
 
 
 def stage_entries(cache: Path) -> dict[str, Path]:
-    """``{stage: entry dir}``: each stage's newest cache entry holding episodes."""
+    """``{stage: entry dir}``: each stage's newest cache entry holding episodes (the
+    printed table names the entries, so a later smoke run in the same cache shows)."""
     newest: dict[str, Path] = {}
     for ep in cache.glob("*/*/episodes.parquet"):
         stage, entry = ep.parent.parent.name, ep.parent
@@ -87,7 +88,7 @@ def count(entries: dict[str, Path]) -> pd.DataFrame:
                 per_group = part.groupby(keys, dropna=False)["steps"].sum()
                 updates = int((per_group - starts).clip(lower=0).sum()) * learners
                 flop = updates * flop_each
-            rows.append({"stage": stage, "controller": kind, "steps": steps,
+            rows.append({"stage": stage, "entry": entry.name, "controller": kind, "steps": steps,
                          "learner_updates": updates, "tflop": flop / 1e12})
     return pd.DataFrame(rows)
 
