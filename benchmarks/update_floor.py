@@ -27,12 +27,11 @@ import os
 import shutil
 import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 import pandas as pd
-import torch
 from omegaconf import OmegaConf
+from train_speed import sgemm_gflops  # this directory: the script's own path
 
 from madqn.agents.dqn import StackedDQN
 from madqn.agents.qnet import flop_per_update
@@ -55,10 +54,9 @@ def stage_entries(cache: Path) -> dict[str, Path]:
     return newest
 
 
-def learner_shape(entry: Path, kind: str) -> tuple[int, int, int] | None:
+def learner_shape(config: dict, kind: str) -> tuple[int, int, int] | None:
     """(learners per seed, FLOP per learner-update, learning_starts) of the controller
-    ``kind`` the stage in ``entry`` built, or None if it does not learn."""
-    config = json.loads((entry / "manifest.json").read_text())["config"]
+    ``kind`` a stage of manifest ``config`` built, or None if it does not learn."""
     blocks = [v for v in config.values() if isinstance(v, dict) and v.get("kind") == kind]
     if not blocks:
         return None  # not a configured agent (kmoc_open: the open-loop KMOC)
@@ -79,8 +77,9 @@ def count(entries: dict[str, Path]) -> pd.DataFrame:
         if ep.empty:
             continue  # a stage with no control loop (jacobian)
         keys = [c for c in GROUP_COLUMNS if c in ep.columns]
+        config = json.loads((entry / "manifest.json").read_text())["config"]
         for kind, part in ep.groupby("controller"):
-            shape = learner_shape(entry, str(kind))
+            shape = learner_shape(config, str(kind))
             steps = int(part["steps"].sum())
             updates = flop = 0
             if shape is not None:
@@ -91,18 +90,6 @@ def count(entries: dict[str, Path]) -> pd.DataFrame:
             rows.append({"stage": stage, "entry": entry.name, "controller": kind, "steps": steps,
                          "learner_updates": updates, "tflop": flop / 1e12})
     return pd.DataFrame(rows)
-
-
-def sgemm_gflops(n: int = 1024, seconds: float = 1.0) -> float:
-    """Sustained rate of an ``n^3`` fp32 matmul on one thread, GFLOP/s."""
-    torch.set_num_threads(1)
-    a, b, out = torch.randn(n, n), torch.randn(n, n), torch.empty(n, n)
-    torch.mm(a, b, out=out)
-    done, t0 = 0, time.perf_counter()
-    while (elapsed := time.perf_counter() - t0) < seconds:
-        torch.mm(a, b, out=out)
-        done += 1
-    return 2 * n**3 * done / elapsed / 1e9
 
 
 def fma_peak_gflops(seconds: float = 1.0) -> float | None:
@@ -131,21 +118,19 @@ def main() -> None:
     table = count(entries)
     tflop = float(table["tflop"].sum())
     rates = {"sgemm_gflops": sgemm_gflops(), "fma_peak_gflops": fma_peak_gflops()}
-    floors = {k.replace("_gflops", "_floor_s"): tflop * 1e3 / (args.cores * v)
-              for k, v in rates.items() if v is not None}
+    floors = {k: tflop * 1e3 / (args.cores * v) for k, v in rates.items() if v is not None}
     result = {"tflop": tflop, "learner_updates": int(table["learner_updates"].sum()),
               "steps": int(table["steps"].sum()), "cores": args.cores,
-              "budget_s": args.budget_s, **rates, **floors}
+              "budget_s": args.budget_s, **rates,
+              **{k.replace("_gflops", "_floor_s"): v for k, v in floors.items()}}
     if args.json:
         print(json.dumps(result))
         return
     print(table.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
     print(f"\n{result['learner_updates']:,} learner-updates (lower bound), {tflop:.2f} TFLOP")
-    for k, v in rates.items():
-        if v is not None:
-            floor = floors[k.replace("_gflops", "_floor_s")]
-            print(f"{k} {v:.1f}: the updates alone need >= {floor:.0f} s of {args.cores} "
-                  f"core(s), {floor / args.budget_s:.2f} of the {args.budget_s:.0f} s budget")
+    for k, floor in floors.items():
+        print(f"{k} {rates[k]:.1f}: the updates alone need >= {floor:.0f} s of {args.cores} "
+              f"core(s), {floor / args.budget_s:.2f} of the {args.budget_s:.0f} s budget")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -18,6 +19,7 @@ AGENT = {"kmoc_gain": None, "kmoc_lambda": None, "actions": None}
 
 @pytest.fixture(scope="module")
 def floor():
+    sys.path.insert(0, str(SCRIPT.parent))  # it imports train_speed, as a script would
     spec = importlib.util.spec_from_file_location("update_floor", SCRIPT)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
