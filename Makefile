@@ -39,16 +39,16 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet torch==2.13.0
-	$(BIN)/pip install --quiet -e '.[dev]' -c requirements.lock
+	$(BIN)/pip install --quiet --require-hashes --no-deps -r requirements.lock
+	$(BIN)/pip install --quiet --no-deps -e .
+	$(BIN)/pip check
 	@$(install_chromium)
 	touch $(STAMP)
 
-# the exact library versions of .venv, which make setup installs (pip constraints)
+# the exact library versions of .venv with their sha256, which make setup installs
+# (after a change to pyproject.toml: pip install the new ranges into .venv, then make lock)
 lock: $(STAMP)
-	{ head -2 requirements.lock; $(BIN)/pip freeze --exclude-editable | \
-	  sed 's/^torch==\([0-9.]*\)+.*/torch==\1/'; } > requirements.lock.new
-	mv requirements.lock.new requirements.lock
+	$(BIN)/python scripts/lock.py
 
 # two tiers: `make test` everything but the paper's full rerun (tests marked slow);
 # `make check` the paper's claims on the full pipeline (reusing the cache make figures left)

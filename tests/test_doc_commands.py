@@ -5,11 +5,11 @@ is computed) and passes validation, so the docs cannot rot; a command whose next
 multirun line is composed once per sweep value. Every relative link in those Markdown
 files points at a file that exists, and every ``#anchor`` at one of its headings."""
 
+import json
 import re
 import shlex
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -102,17 +102,44 @@ def test_the_docs_hold_the_commands_this_test_expects():
     assert any("baseline_kmoc.lambda_=0.05" in run for run in howto)  # the new KMOC keys
 
 
-def _compose(run: list[str]) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "pipeline", *run, "--cfg", "job"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=300)
+def compose_each(runs: list[list[str]]) -> list[tuple[int, str]]:
+    """``(exit status, stderr)`` of ``python -m pipeline RUN --cfg job`` for each run, all in
+    this one process (the module run as ``-m`` runs it; Hydra's global state cleared
+    between runs): the command line as a user types it, at a tenth of a fresh process's
+    start-up each."""
+    import contextlib
+    import io
+    import runpy
+
+    from hydra.core.global_hydra import GlobalHydra
+
+    out, argv = [], sys.argv
+    for run in runs:
+        sys.argv, err, code = ["pipeline", *run, "--cfg", "job"], io.StringIO(), 0
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+            try:
+                runpy.run_module("pipeline", run_name="__main__", alter_sys=True)
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else 1
+        GlobalHydra.instance().clear()
+        out.append((code, err.getvalue()))
+    sys.argv = argv
+    return out
 
 
 def test_every_documented_command_composes():
-    with ThreadPoolExecutor(max_workers=4) as pool:
-        results = list(pool.map(_compose, [run for _, run in ALL]))
-    failed = [f"{where}: {' '.join(run)}\n{out.stderr.strip()[-500:]}"
-              for (where, run), out in zip(ALL, results, strict=True) if out.returncode != 0]
+    runs = [run for _, run in ALL]
+    proc = subprocess.run([sys.executable, "-m", "tests.test_doc_commands"], cwd=ROOT,
+                          input=json.dumps(runs), capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    results = json.loads(proc.stdout)
+    failed = [f"{where}: {' '.join(run)}\n{stderr.strip()[-500:]}"
+              for (where, run), (code, stderr) in zip(ALL, results, strict=True) if code != 0]
     assert not failed, "\n\n".join(failed)
+
+
+def test_a_command_that_does_not_compose_is_reported():
+    assert [code for code, _ in compose_each([["stage=trajectory"], ["nope=1"]])] == [0, 1]
 
 
 @pytest.mark.parametrize("where,run", ALL, ids=[":".join(w.split(":")[:2]) for w, _ in ALL])
@@ -158,3 +185,9 @@ def test_every_relative_link_resolves():
             elif anchor and dest.suffix == ".md" and anchor not in _anchors(dest):
                 broken.append(f"{where} (no heading with that anchor)")
     assert not broken, "\n".join(broken)
+
+
+if __name__ == "__main__":  # the composing test's subprocess: runs on stdin, results on stdout
+    results = compose_each(json.load(sys.stdin))
+    sys.stdout = sys.__stdout__
+    print(json.dumps(results))

@@ -1,22 +1,29 @@
 """requirements.lock (the exact versions make setup installs) agrees with pyproject.toml."""
 
+import re
 import tomllib
 
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
+from packaging.version import Version
 
 from pipeline.results.report_io import lock_note
 from tests.conftest import ROOT
 
 
 def _pins() -> dict[str, str]:
+    """{name: version} of requirements.lock, each entry checked to carry its sha256."""
     pins = {}
-    for line in (ROOT / "requirements.lock").read_text().splitlines():
+    text = (ROOT / "requirements.lock").read_text().replace("\\\n", " ")
+    for line in text.splitlines():
         line = line.split("#", 1)[0].strip()
         if line:
-            name, _, version = line.partition("==")
-            assert version, f"requirements.lock: {line!r} is not an exact pin"
-            pins[canonicalize_name(name)] = version
+            pin, *options = line.split()
+            name, _, version = pin.partition("==")
+            assert version, f"requirements.lock: {pin!r} is not an exact pin"
+            assert any(re.fullmatch(r"--hash=sha256:[0-9a-f]{64}", o) for o in options), (
+                f"requirements.lock: {pin} has no sha256")
+            pins[canonicalize_name(name)] = Version(version).public
     return pins
 
 
