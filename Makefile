@@ -52,8 +52,10 @@ lock: $(STAMP)
 
 # two tiers: `make test` everything but the paper's full rerun (tests marked slow);
 # `make check` the paper's claims on the full pipeline (reusing the cache make figures left)
+# make test runs a worker per core, each test module whole in one worker (its module-scoped
+# smoke runs are computed once); each worker keeps torch at one thread (tests/conftest.py)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" -n auto --dist loadfile
 
 check: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
