@@ -86,6 +86,7 @@ def test_smoke_run_leaves_git_status_clean(tmp_path):
     try:
         written = re.findall(r"wrote (\S+)", out.stdout + out.stderr)
         assert written and all(w.startswith("figures/runs/smoke-") for w in written)
+        assert any(w.endswith("/index.html") for w in written)  # the page, from recorded runs
         md = next(Path(ROOT / w) for w in written if w.endswith("results.md")).read_text()
         assert "profile smoke, config hash" in md
         # library logging stays quiet (fontTools logged ~800 lines per figures run)
