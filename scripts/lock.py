@@ -56,7 +56,7 @@ def hashes(pins: list[str]) -> dict[str, str]:
     return found
 
 
-def main() -> None:
+def main(out: Path = Path("requirements.lock")) -> None:
     pins = frozen()
     digests = hashes(pins)
     lines = [HEADER.rstrip("\n")]
@@ -65,9 +65,9 @@ def main() -> None:
         if digest is None:
             raise SystemExit(f"lock: {pin} is installed but pip's report does not list it")
         lines.append(f"{pin} \\\n    --hash=sha256:{digest}")
-    Path("requirements.lock").write_text("\n".join(lines) + "\n")
-    print(f"requirements.lock: {len(pins)} pins, each with its sha256")
+    out.write_text("\n".join(lines) + "\n")
+    print(f"{out}: {len(pins)} pins, each with its sha256")
 
 
 if __name__ == "__main__":
-    main()
+    main(*map(Path, sys.argv[1:2]))  # python scripts/lock.py [OUT]

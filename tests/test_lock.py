@@ -1,6 +1,8 @@
 """requirements.lock (the exact versions make setup installs) agrees with pyproject.toml."""
 
 import re
+import subprocess
+import sys
 import tomllib
 
 from packaging.requirements import Requirement
@@ -40,3 +42,19 @@ def test_every_dependency_is_pinned_inside_its_range():
 
 def test_the_report_names_the_lock():
     assert lock_note().startswith("requirements.lock (blake2b ")
+
+
+def test_make_lock_rewrites_the_lock_it_was_installed_from(tmp_path):
+    """scripts/lock.py on the environment make setup installed gives back every pin and
+    sha256 of requirements.lock (an environment with more installed gives more pins)."""
+    out = tmp_path / "requirements.lock"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "lock.py"), str(out)], check=True,
+                   capture_output=True, timeout=600)
+    locked = _entries(ROOT / "requirements.lock")
+    assert len(locked) > 50 and locked <= _entries(out), locked - _entries(out)
+
+
+def _entries(path) -> set[str]:
+    """``name==version --hash=sha256:...`` of each pin of a lock file."""
+    text = path.read_text().replace("\\\n", " ")
+    return {" ".join(line.split()) for line in text.splitlines() if line and line[0] != "#"}
