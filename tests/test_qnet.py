@@ -5,7 +5,8 @@ import pytest
 import torch
 from torch import nn
 
-from madqn.agents.qnet import StackedAdam, StackedMLP, flop_per_update, row_runs
+from madqn.agents.adam import StackedAdam
+from madqn.agents.qnet import StackedMLP, flop_per_update, row_runs
 
 SIZES = (2, 180, 180, 180, 4)
 torch.set_num_threads(1)  # small matmuls: one thread avoids oversubscription
@@ -132,15 +133,15 @@ def _aten_adam_step(opt: StackedAdam, grad: torch.Tensor, mask: np.ndarray) -> N
 @pytest.mark.parametrize("eps", [1e-8, 0.0])
 @pytest.mark.parametrize("vml", [True, False], ids=["one-pass", "passes"])
 def test_fused_adam_gives_the_bits_of_the_aten_operations(eps, vml, monkeypatch):
-    from madqn.agents import qnet
+    from madqn.agents import adam
 
     if vml:
         if not torch.backends.mkl.is_available():
             pytest.skip("this torch has no MKL: the one-pass step does not run")
         # with MKL (the pinned x86_64 build) the one-pass step must be the one taken
-        assert qnet._vml_sqrt_address(), "this torch's MKL root is the one-pass step's"
+        assert adam._vml_sqrt_address(), "this torch's MKL root is the one-pass step's"
     else:  # a torch without MKL's vmsSqrt: the numba passes around torch.sqrt
-        monkeypatch.setattr(qnet, "_vml_sqrt_address", lambda: 0)
+        monkeypatch.setattr(adam, "_vml_sqrt_address", lambda: 0)
     # gradients over 30 decades, so moments go subnormal (the skipped square roots)
     n, p = 5, 3001
     rng = np.random.default_rng(4)

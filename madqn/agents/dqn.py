@@ -23,7 +23,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from madqn.agents.qnet import StackedAdam, StackedMLP, row_runs
+from madqn.agents.adam import StackedAdam
+from madqn.agents.qnet import StackedMLP, row_runs
 from madqn.agents.replay import StackedReplay
 
 LOSSES = ("mse", "huber")

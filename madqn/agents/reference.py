@@ -2,7 +2,7 @@
 
 The algorithm as CleanRL writes DQN: ``nn.Sequential`` Q-networks, autograd,
 ``torch.optim.Adam`` and one loop from top to bottom, for one seed on one plant. It is
-the reading of record; the fast path (``madqn.agents.qnet``/``dqn``/``madqn``,
+the reading of record; the fast path (``madqn.agents.qnet``/``adam``/``dqn``/``madqn``,
 ``madqn.run``) stacks many learners and writes the backward and Adam out by hand for
 speed, and ``tests/test_reference.py`` checks that it takes the same updates as this file.
 
