@@ -46,8 +46,8 @@
 - claim: "hw_train: MADQN trains in a third"
   reason: >-
     readings items 2 and 10 (8-output single agent; minutes as control steps): holding one
-    axis still, the single agent needs 1.39x MADQN's steps over 100 episodes (1.24x the
-    measured compute), not 3x; the paper's 150 and 50 min are robot wall clock with its
+    axis still, the single agent needs 1.39x MADQN's steps over 100 episodes, not 3x (the
+    measured compute, this host's wall clock, is the sensitivity row); the paper's 150 and 50 min are robot wall clock with its
     camera, link and learning between steps, which the twin does not have
 
 - claim: "sim_train: MADQN needs fewer steps"
