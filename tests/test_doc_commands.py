@@ -127,19 +127,25 @@ def compose_each(runs: list[list[str]]) -> list[tuple[int, str]]:
     return out
 
 
-def test_every_documented_command_composes():
-    runs = [run for _, run in ALL]
+def _compose_in_subprocess(runs: list[list[str]]) -> list[tuple[int, str]]:
+    """:func:`compose_each` in a fresh process: Hydra's run state (``HydraConfig``) must
+    not leak into the tests that share this worker."""
     proc = subprocess.run([sys.executable, "-m", "tests.test_doc_commands"], cwd=ROOT,
                           input=json.dumps(runs), capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    results = json.loads(proc.stdout)
+    return json.loads(proc.stdout)
+
+
+def test_every_documented_command_composes():
+    results = _compose_in_subprocess([run for _, run in ALL])
     failed = [f"{where}: {' '.join(run)}\n{stderr.strip()[-500:]}"
               for (where, run), (code, stderr) in zip(ALL, results, strict=True) if code != 0]
     assert not failed, "\n\n".join(failed)
 
 
 def test_a_command_that_does_not_compose_is_reported():
-    assert [code for code, _ in compose_each([["stage=trajectory"], ["nope=1"]])] == [0, 1]
+    results = _compose_in_subprocess([["stage=trajectory"], ["nope=1"]])
+    assert [code for code, _ in results] == [0, 1]
 
 
 @pytest.mark.parametrize("where,run", ALL, ids=[":".join(w.split(":")[:2]) for w, _ in ALL])
