@@ -195,5 +195,4 @@ def test_every_relative_link_resolves():
 
 if __name__ == "__main__":  # the composing test's subprocess: runs on stdin, results on stdout
     results = compose_each(json.load(sys.stdin))
-    sys.stdout = sys.__stdout__
     print(json.dumps(results))

@@ -13,19 +13,24 @@ from pipeline.results.report_io import lock_note
 from tests.conftest import ROOT
 
 
+def _entries(path=ROOT / "requirements.lock") -> list[str]:
+    """Each pin of a lock file as one line, ``name==version --hash=sha256:...``
+    (continuations joined, comments dropped, whitespace normalised)."""
+    text = path.read_text().replace("\\\n", " ")
+    lines = (" ".join(line.split("#", 1)[0].split()) for line in text.splitlines())
+    return [line for line in lines if line]
+
+
 def _pins() -> dict[str, str]:
     """{name: version} of requirements.lock, each entry checked to carry its sha256."""
     pins = {}
-    text = (ROOT / "requirements.lock").read_text().replace("\\\n", " ")
-    for line in text.splitlines():
-        line = line.split("#", 1)[0].strip()
-        if line:
-            pin, *options = line.split()
-            name, _, version = pin.partition("==")
-            assert version, f"requirements.lock: {pin!r} is not an exact pin"
-            assert any(re.fullmatch(r"--hash=sha256:[0-9a-f]{64}", o) for o in options), (
-                f"requirements.lock: {pin} has no sha256")
-            pins[canonicalize_name(name)] = Version(version).public
+    for line in _entries():
+        pin, *options = line.split()
+        name, _, version = pin.partition("==")
+        assert version, f"requirements.lock: {pin!r} is not an exact pin"
+        assert any(re.fullmatch(r"--hash=sha256:[0-9a-f]{64}", o) for o in options), (
+            f"requirements.lock: {pin} has no sha256")
+        pins[canonicalize_name(name)] = Version(version).public
     return pins
 
 
@@ -50,11 +55,5 @@ def test_make_lock_rewrites_the_lock_it_was_installed_from(tmp_path):
     out = tmp_path / "requirements.lock"
     subprocess.run([sys.executable, str(ROOT / "scripts" / "lock.py"), str(out)], check=True,
                    capture_output=True, timeout=600)
-    locked = _entries(ROOT / "requirements.lock")
-    assert len(locked) > 50 and locked <= _entries(out), locked - _entries(out)
-
-
-def _entries(path) -> set[str]:
-    """``name==version --hash=sha256:...`` of each pin of a lock file."""
-    text = path.read_text().replace("\\\n", " ")
-    return {" ".join(line.split()) for line in text.splitlines() if line and line[0] != "#"}
+    locked, made = set(_entries()), set(_entries(out))
+    assert len(locked) > 50 and locked <= made, locked - made

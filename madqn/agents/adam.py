@@ -78,7 +78,8 @@ def is_subnormal(bits):
 def decay_units(bits, keep):
     """Bits of ``m - w m`` rounded once (``fma(w, -m, m)``, aten's ``lerp(m, 0, w)``) for
     a subnormal ``m`` given by ``bits``, ``keep = 1 - w`` (a float64, exact: ``w`` is a
-    float32). ``M keep`` is exact in float64 (23 + 24 bits), and rounding it to the
+    float32; at most 30 fractional bits, see :func:`_decay_factor`). ``M keep`` is exact in
+    float64 (23 + 30 bits), and rounding it to the
     nearest integer, ties to even, is the subnormal result's ``M``; its sign is ``m``'s."""
     mag = np.float64(bits & MAGNITUDE)
     return (bits & SIGN) | np.uint32(np.rint(mag * keep))
@@ -205,13 +206,13 @@ def _adam_fused(p, g, m, v, rows, w1, b2, c2, step_size, bc2_sqrt, eps, v_min, s
     Subnormal moments (module docstring) never reach a float operation: in pass 1 a
     subnormal ``m`` with a zero gradient decays through :func:`decay_units` (``keep`` is
     ``1 - w1`` as a float64, exactly; 0 turns this off), in pass 2 one whose ``m s``
-    rounds to zero enters the step as that signed zero. Selects, not branches, so the
-    loops stay vectorised."""
+    rounds to zero (for ``s < 1``) enters the step as that signed zero. Selects, not
+    branches, so the loops stay vectorised."""
     c, width = chunk_in.size, g.shape[1]
     src, dst = chunk_in.ctypes.data, chunk_out.ctypes.data
     for k in rows:
         s, b = step_size[k], bc2_sqrt[k]  # lr / (1 - b1^t), sqrt(1 - b2^t) of learner k
-        s64 = np.float64(s) if keep > 0 and s < 1 else 0.0  # 0: no subnormal shortcut
+        s64 = np.float64(s) if s < 1 else 0.0  # 0: no zero-product shortcut
         gk, mk, vk, pk = g[k], m[k], v[k], p[k]
         for lo in range(0, width, c):
             n = min(c, width - lo)
