@@ -15,9 +15,9 @@ import hashlib
 from pathlib import Path
 
 from pipeline.engine.cache import ROOT, source_fingerprint
+from pipeline.engine.context import StageContext
 from pipeline.engine.registry import DATA_STAGES
 from pipeline.results.stage_frames import Summary, from_entry, recorded
-from pipeline.stages.common import StageContext
 
 CONFIG = ("source", "seeds", "seed")
 PAPER_FILES = ("data/paper/reported.yaml", "data/paper/deviations.yaml",
@@ -34,12 +34,14 @@ def key_extra(cfg) -> dict:
     files = [ROOT / f for f in PAPER_FILES]
     if cfg.source.kind == "recorded":
         files += sorted(Path(cfg.source.dir).glob("*.mcap"))
+    if int(cfg.seeds) == 1:  # one run borrows the twin's spread (readings item 20)
+        files.append(ROOT / "data" / "results" / "per_seed.csv")
     for f in files:
         if f.exists():
             h.update(f.name.encode() + f.read_bytes())
     code = source_fingerprint(("pipeline/figures", *(f"pipeline/results/{m}.py" for m in (
         "paper", "claims", "claim_checks", "verdict", "seed_metrics", "tables", "stage_frames",
-        "publish", "provenance", "rederive", "margins"))))
+        "publish", "provenance", "rederive", "margins", "one_run"))))
     return {"inputs": h.hexdigest()[:16], "figure_code": code}
 
 
@@ -53,13 +55,15 @@ def tables(ctx: StageContext, summaries: dict[str, Summary]) -> list[Path]:
     """Write results.csv/.md/.tex into the stage's workdir."""
     from pipeline.results import claims as claims_mod
     from pipeline.results import paper, rederive, tables
+    from pipeline.results.one_run import judge_one_run
 
     reported = paper.load_reported(ROOT / PAPER_FILES[0])
     values = paper.per_seed_values(summaries, reported)
     rows = paper.rows_from_per_seed(values)
     found = claims_mod.claim_records(summaries, rows)
-    return list(tables.write_tables(rows, claims_mod.claims_frame(found), ctx.workdir,
-                                    rederive.per_seed_table(values, found)) or [])
+    per_seed = rederive.per_seed_table(values, found)
+    rows, claims = judge_one_run(rows, claims_mod.claims_frame(found), per_seed)
+    return list(tables.write_tables(rows, claims, ctx.workdir, per_seed) or [])
 
 
 def draw_all(ctx: StageContext) -> dict:

@@ -27,6 +27,7 @@ from pipeline.engine.cache import ROOT
 from pipeline.results import claims as claims_mod
 from pipeline.results import paper, tables
 from pipeline.results.claim_checks import judge_arms
+from pipeline.results.one_run import judge_one_run
 from pipeline.results.verdict import NO_VERDICT, ClaimVerdict
 
 COLUMNS = ["kind", "experiment", "condition", "metric", "reported", "claim", "counted", "arm",
@@ -77,7 +78,7 @@ def rederive(per_seed: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
         if counted != "summary":  # the factor-of-two rows are recomputed from the rows
             found.append(_claim(name, counted, group.fillna({"arm": ""}), sources))
     found += claims_mod.factor_claims(rows)
-    return rows, claims_mod.claims_frame(found)
+    return judge_one_run(rows, claims_mod.claims_frame(found), per_seed)
 
 
 def main(argv: list[str] | None = None) -> None:

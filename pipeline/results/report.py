@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 import pandas as pd
 
+from pipeline.results.one_run import headline_note
 from pipeline.results.report_assets import (
     CSS,
     FIGURES,
@@ -28,6 +29,7 @@ from pipeline.results.report_parts import (
     _true,
     anchor,
     badge,
+    basis_tag,
     deviations_section,
     esc,
     num,
@@ -153,7 +155,7 @@ def claims_section(claims: pd.DataFrame, dev_ids: Mapping[str, str]) -> str:
             f'data-counted="{esc(text(r.get("counted")) or "claim")}" '
             f'data-stage="{esc(" ".join(stages))}">'
             f'<td>{esc(r.get("claim"))}</td>'
-            f'<td data-sort="{esc(r.get("verdict"))}">{badge(r.get("verdict"))}</td>'
+            f'<td data-sort="{esc(r.get("verdict"))}">{badge(r.get("verdict"))}{basis_tag(r)}</td>'
             f'<td class="num" data-sort="{esc(r.get("effect"))}">{num(r.get("effect"))}</td>'
             f'<td class="num">{ci}</td><td class="num">{esc(seeds.split(".")[0])}</td>'
             f'<td>{esc(text(r.get("counted")) or "claim")}</td><td>{esc(", ".join(stages))}</td>'
@@ -193,7 +195,8 @@ def results_section(results: pd.DataFrame, dev_ids: Mapping[str, str]) -> str:
             + f'<td class="num">{esc(text(r.get("n_seeds")).split(".")[0])}</td>'
             + f'<td class="num" data-sort="{esc(r.get("ratio"))}">{num(r.get("ratio"))}</td>'
             + f'<td class="num">{ratio_ci}</td>'
-            + f'<td data-sort="{esc(r.get("verdict"))}">{badge(r.get("verdict"))}</td>'
+            + f'<td data-sort="{esc(r.get("verdict"))}">{badge(r.get("verdict"))}'
+            + f"{basis_tag(r)}</td>"
             + f"<td>{pi}</td><td>{_deviation_cell(r.get('deviation'), dev_ids)}</td></tr>")
     filters = _filters("numbers-table", [
         ("verdict", "verdict", _ordered(results["verdict"], ROW_ORDER)),
@@ -279,7 +282,8 @@ def build_page(results: pd.DataFrame, claims: pd.DataFrame, *,
         f"{esc(prov.get('profile', '-'))}, config hash <code>{esc(prov.get('config_hash', '-'))}"
         f"</code>).</p><div class=\"verdict\">{boxes}</div><p>Of its {len(results)} reported "
         f"numbers: {rows_line}" + (f", {no_ratio} take no ratio" if no_ratio else "")
-        + ". Sensitivity and summary rows of the statements are listed, not counted.</p>"
+        + ". Sensitivity and summary rows of the statements are listed, not counted."
+        + (f" {esc(note)}" if (note := headline_note(results, claims)) else "") + "</p>"
         "</section>")
     nav = "".join(f'<a href="#{a}">{t}</a>' for a, t in (
         ("claims", "statements"), ("numbers", "numbers"), ("figures", "figures"),

@@ -43,6 +43,12 @@ def badge(verdict: object) -> str:
     return f'<span class="v {cls}">{esc(word)}</span>'
 
 
+def basis_tag(row: Mapping) -> str:
+    """What a verdict rests on where it is not the run's own seeds (readings item 20)."""
+    basis = text(row.get("basis"))
+    return f' <small class="basis">{esc(basis)}</small>' if basis not in ("", "-") else ""
+
+
 def anchor(name: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-")
 

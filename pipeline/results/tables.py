@@ -43,10 +43,17 @@ def display_rows(rows: pd.DataFrame) -> pd.DataFrame:
         "ratio 95% t-CI": [f"[{fmt(lo)}, {fmt(hi)}]" if not math.isnan(lo) else "-"
                            for lo, hi in zip(rows["ratio_low"], rows["ratio_high"],
                                              strict=True)],
-        "verdict": rows["verdict"],
+        "verdict": with_basis(rows),
         "reported in 1-seed PI": rows["reported_in_pi"].map(
             lambda v: "-" if v is None or v != v else fmt(bool(v))),
     }, columns=SHOWN)
+
+
+def with_basis(frame: pd.DataFrame) -> pd.Series:
+    """The verdicts, each with what it rests on where that is not the run's own seeds
+    (``basis``, readings item 20)."""
+    basis = frame["basis"].fillna("") if "basis" in frame else pd.Series("", frame.index)
+    return frame["verdict"] + basis.map(lambda b: f" ({b})" if b else "")
 
 
 def markdown_table(frame: pd.DataFrame) -> str:
@@ -80,7 +87,7 @@ def claims_display(claims: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({
         "claim": claims["claim"], "section": section.fillna("").astype(str),
         "seed means hold": claims["passed"].map(fmt),
-        "verdict over seeds": claims["verdict"],
+        "verdict over seeds": with_basis(claims),
         "effect [95% CI]": [f"{fmt(e)} [{fmt(lo)}, {fmt(hi)}]" if lo == lo else fmt(e)
                             for e, lo, hi in zip(claims["effect"], claims["margin_low"],
                                                  claims["margin_high"], strict=True)],
@@ -88,6 +95,14 @@ def claims_display(claims: pd.DataFrame) -> pd.DataFrame:
         "significantly (>= 10 %)": (claims["significant"].fillna("").astype(str)
                                     if "significant" in claims else ""),
         "detail": claims["detail"], "deviation": claims["deviation"]})
+
+
+def note_lines(rows: pd.DataFrame, claims: pd.DataFrame) -> list[str]:
+    """Item 20's sentence and a blank line, or nothing (:mod:`pipeline.results.one_run`)."""
+    from pipeline.results.one_run import headline_note
+
+    note = headline_note(rows, claims)
+    return [note, ""] if note else []
 
 
 def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
@@ -127,7 +142,8 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
     counts = rows["verdict"].value_counts()
     judged = ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS)
     md_parts = ["# Results: the paper's statements and numbers, reproduced", "",
-                headline, "", claim_line, "", markdown_table(claims_display(claims)), "",
+                headline, "", claim_line, "", *note_lines(rows, claims),
+                markdown_table(claims_display(claims)), "",
                 "## Reported numbers", "",
                 "Seed means with 95 % percentile bootstrap CIs over seeds; "
                 "ratio = reproduced / reported. The verdict judges the 95 % t-interval of "
