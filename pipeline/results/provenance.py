@@ -17,6 +17,7 @@ import io
 import json
 import re
 import shutil
+import subprocess
 from functools import lru_cache
 from pathlib import Path
 
@@ -191,3 +192,58 @@ def stamp_pdf(data: bytes, stamp: dict[str, str]) -> bytes:
     tail = (f"trailer\n<< /Size {n + 1} /Root {root.group(1)} /Info {n} 0 R /Prev {prev} >>\n"
             f"startxref\n{xref_at}\n%%EOF\n").encode("latin-1")
     return body + info + xref + tail
+
+
+# -- what ran: the commit and the code or config changes on top of it ------------------
+# what a run writes into the checkout: its outputs, never local changes of what ran
+OUTPUT_PATHS = (f"{DEFAULT_OUT}/", f"{RESULTS_DIR.as_posix()}/")
+
+
+def _git(root: Path, *args: str) -> str | None:
+    """``git args`` in ``root``, its stdout, or None where git fails."""
+    try:
+        out = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True,
+                             timeout=20)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout if out.returncode == 0 else None
+
+
+def local_changes(root: Path = ROOT) -> list[str]:
+    """The checkout's changed, deleted or new (not ignored) files against HEAD, outside
+    the run's outputs (:data:`OUTPUT_PATHS`), sorted."""
+    status = _git(root, "status", "--porcelain", "-z", "--untracked-files=all")
+    entries = (status or "").split("\0")
+    paths, skip = [], False
+    for item in entries:
+        if skip or len(item) < 4:  # a rename's second field is its old path
+            skip = False
+            continue
+        skip = item[0] in "RC"
+        paths.append(item[3:])
+    return sorted(p for p in paths if not p.startswith(OUTPUT_PATHS))
+
+
+def changes_hash(paths: list[str], root: Path = ROOT) -> str:
+    """12 hex digits of the changed files' contents (a deleted file hashes as missing)."""
+    h = hashlib.sha256()
+    for rel in paths:
+        f = root / rel
+        h.update(rel.encode() + b"\0")
+        h.update(f.read_bytes() if f.is_file() else b"<missing>")
+    return h.hexdigest()[:12]
+
+
+def commit_note(root: Path = ROOT, shown: int = 5) -> str:
+    """What ran: ``<commit>``, or ``<commit> + local changes to <files> (sha256 <hash>)``
+    naming what differs from it outside the run's own outputs; ``unknown (no git
+    checkout)`` outside git."""
+    head = (_git(root, "rev-parse", "--short", "HEAD") or "").strip()
+    if not head:
+        return "unknown (no git checkout)"
+    changed = local_changes(root)
+    if not changed:
+        return head
+    names = ", ".join(changed[:shown]) + (f" and {len(changed) - shown} more"
+                                           if len(changed) > shown else "")
+    return f"{head} + local changes to {names} (sha256 {changes_hash(changed, root)})"

@@ -60,12 +60,11 @@ def _git(*args: str) -> str:
 
 
 def git_commit() -> str:
-    """The checkout's commit, with ``+ local changes`` when a tracked file differs."""
-    head = _git("rev-parse", "--short", "HEAD")
-    if not head:
-        return "unknown (no git checkout)"
-    dirty = _git("status", "--porcelain", "--untracked-files=no")
-    return head + (" + local changes" if dirty else "")
+    """The checkout's commit and its local changes outside the run's outputs
+    (:func:`pipeline.results.provenance.commit_note`)."""
+    from pipeline.results.provenance import commit_note
+
+    return commit_note(ROOT)
 
 
 def file_commit(path: Path) -> tuple[str, str]:
