@@ -11,7 +11,7 @@ import pytest
 from pipeline.results import claims as claims_mod
 from pipeline.results import one_run, paper, rederive, tables
 from pipeline.results.report import build_page
-from pipeline.results.verdict import ClaimVerdict
+from pipeline.results.verdict import ClaimVerdict, within_verdict
 
 TWIN_X = [1.0, 1.1, 0.9, 1.2, 1.05]  # five seeds of a number whose paper value is 1.0
 TWIN_MARGIN = [0.30, 0.25, 0.40, 0.35, 0.20]  # five seeds of a claim's margin, mm
@@ -56,6 +56,10 @@ def test_each_band_of_item_11_is_reachable_from_one_run():
     assert one_run.one_run_ratio(0.0, 1.0, tight).verdict == "-"
     assert one_run.one_run_within(0.5, 0.0, 1.0, tight).verdict == "holds"
     assert one_run.one_run_within(1.5, 0.0, 1.0, tight).verdict == "contradicted"
+    assert one_run.one_run_within(0.98, 0.0, 1.0, tight).verdict == "inconclusive"
+    assert within_verdict(0.2, 0.4, 0.0, 1.0) == "holds"
+    assert within_verdict(-0.2, 0.4, 0.0, 1.0) == "inconclusive"
+    assert within_verdict(1.2, 1.4, 0.0, 1.0) == "contradicted"
     assert one_run.log_spread_of(np.array([1.0, -1.0])) is None
     assert one_run.spread_of(np.array([1.0])) is None
 

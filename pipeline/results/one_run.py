@@ -26,6 +26,7 @@ from pipeline.results.verdict import (
     ClaimVerdict,
     RatioVerdict,
     band_verdict,
+    within_verdict,
 )
 
 BASIS = "one run, spread from the twin"
@@ -83,13 +84,8 @@ def one_run_within(value: float, band_low: float, band_high: float,
     """One run's value against the band ``[band_low, band_high]`` (rule ``within``)."""
     half = spread.half_width()
     low, high = value - half, value + half
-    if band_low <= low and high <= band_high:
-        verdict = "holds"
-    elif high < band_low or low > band_high:
-        verdict = "contradicted"
-    else:
-        verdict = "inconclusive"
-    return ClaimVerdict(verdict, float(value), low, high, 1)
+    return ClaimVerdict(within_verdict(low, high, band_low, band_high), float(value), low,
+                        high, 1)
 
 
 def load_twin(path: Path = TWIN_PER_SEED) -> pd.DataFrame | None:

@@ -151,13 +151,15 @@ def judge_within(values: np.ndarray, low: float, high: float) -> ClaimVerdict:
     if x.size < 2:
         return ClaimVerdict(NO_VERDICT, float(x.mean()) if x.size else math.nan, n=int(x.size))
     lo, hi = t_interval(x)
+    return ClaimVerdict(within_verdict(lo, hi, low, high), float(x.mean()), lo, hi, int(x.size))
+
+
+def within_verdict(lo: float, hi: float, low: float, high: float) -> str:
+    """An interval ``[lo, hi]`` against the band ``[low, high]``: inside holds, wholly
+    outside contradicts, else inconclusive."""
     if low <= lo and hi <= high:
-        verdict = "holds"
-    elif hi < low or lo > high:
-        verdict = "contradicted"
-    else:
-        verdict = "inconclusive"
-    return ClaimVerdict(verdict, float(x.mean()), lo, hi, int(x.size))
+        return "holds"
+    return "contradicted" if hi < low or lo > high else "inconclusive"
 
 
 def judge_exact(margin: float) -> ClaimVerdict:
