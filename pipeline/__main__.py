@@ -11,8 +11,9 @@ reports it, traceback and all).
 
 ``python -m pipeline cache export stage=<name> [overrides] --out FILE`` (or ``--all``) and
 ``python -m pipeline cache import FILE``: share computed stages as one archive
-(:mod:`pipeline.engine.share`). ``python -m pipeline why stage=<name> [overrides]``: hit
-or miss for the stage and its upstream, and why (:mod:`pipeline.engine.why`).
+(:mod:`pipeline.engine.share`, :mod:`pipeline.engine.share_cli`). ``python -m pipeline why
+stage=<name> [overrides]``: hit or miss for the stage and its upstream, and why
+(:mod:`pipeline.engine.why_cli`).
 ``python -m pipeline diff [OLD] [NEW]``: what moved between two runs' results
 (:mod:`pipeline.results.diff`).
 """
@@ -75,9 +76,9 @@ def _subcommand(name: str):
     """The ``cli(argv) -> int`` of a subcommand (read before Hydra, which would take its
     arguments for overrides), or None."""
     if name == "cache":
-        from pipeline.engine.share import cli
+        from pipeline.engine.share_cli import cli
     elif name == "why":
-        from pipeline.engine.why import cli
+        from pipeline.engine.why_cli import cli
     elif name == "diff":
         from pipeline.results.diff import main as cli
     else:

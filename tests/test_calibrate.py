@@ -161,7 +161,7 @@ def test_served_twin_is_recovered_over_tcp(served_calibration):
 
 
 def test_robot_calibration_builds_the_calibrated_twin(served_calibration, make_cfg):
-    from pipeline.stages.common import make_plants
+    from pipeline.engine.plants import make_plants
 
     _, path = served_calibration
     params = yaml.safe_load(path.read_text())["params"]

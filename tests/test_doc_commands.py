@@ -54,7 +54,7 @@ def doc_commands(path: Path) -> list[tuple[str, list[str]]]:
 
 
 def hydra_overrides(args: list[str]) -> list[str]:
-    """A command's Hydra arguments: ``cache export|import`` (pipeline/engine/share.py)
+    """A command's Hydra arguments: ``cache export|import`` (pipeline/engine/share_cli.py)
     and ``why`` take the pipeline's overrides beside their own options and archive, which
     are dropped; ``diff`` takes none."""
     if args[:1] == ["diff"]:

@@ -16,7 +16,7 @@ from madqn.hardware.driver import PlantRobot, Robot
 from madqn.hardware.server import RobotServer
 from madqn.plant import Observation, Plant, make_plant
 from madqn.robot.scene import SCENES, Foam
-from pipeline.stages.common import make_plants
+from pipeline.engine.plants import make_plants
 
 pytestmark = pytest.mark.timeout(30)
 ROD = {"rod_force_N": 1.5, "rod_contacts_s": [[0.5, 1.0]], "rod_ramp_s": 0.2}

@@ -15,7 +15,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from pipeline.engine import cache as cache_mod
-from pipeline.engine import share
+from pipeline.engine import share, share_cli
 from pipeline.engine.cache import MANIFEST, Cache, file_records
 from pipeline.engine.config import register
 from pipeline.engine.runner import Resolver
@@ -207,16 +207,16 @@ def test_the_stage_command_exports_the_stage_and_its_upstream(source, tmp_path, 
     monkeypatch.setattr(cache_mod, "source_fingerprint", lambda *a, **k: source.code)
     out = tmp_path / "t.tgz"
     argv = ["export", *TINY, f"cache.dir={source.cache.root}", "--out", str(out)]
-    assert share.cli(argv) == 0
+    assert share_cli.cli(argv) == 0
     printed = capsys.readouterr().out
     assert f"hw_train/{source.hw.key}" in printed and "exported 2 entries" in printed
     with tarfile.open(out) as tar:
         assert json.loads(tar.extractfile(share.INDEX).read())["entries"] == [
             {"stage": e.stage, "key": e.key} for e in source.entries]
-    assert share.cli(["export", "stage=payload", *TINY[1:], f"cache.dir={source.cache.root}",
+    assert share_cli.cli(["export", "stage=payload", *TINY[1:], f"cache.dir={source.cache.root}",
                       "--out", str(tmp_path / "p.tar")]) == 1
     assert "holds no entry payload/" in capsys.readouterr().err
-    assert share.cli(["export", "stage=trajectory", "seeds=0", "--out", str(out)]) == 2
+    assert share_cli.cli(["export", "stage=trajectory", "seeds=0", "--out", str(out)]) == 2
     assert capsys.readouterr().err.startswith("error: seeds: must be >= 1")
 
 
@@ -239,23 +239,23 @@ def test_the_command_line_exports_all_and_imports(source, tmp_path, capsys):
     assert "imported 0, skipped 2, refused 0 of 2 entries" in again.stdout
 
     bad = _rewrite(archive, tmp_path / "bad.tar", extra=((_member("../x"), b"x"),))
-    assert share.cli(["import", str(bad), f"cache.dir={tmp_path / 'other'}"]) == 1
+    assert share_cli.cli(["import", str(bad), f"cache.dir={tmp_path / 'other'}"]) == 1
     assert "refused member '../x'" in capsys.readouterr().err
     with pytest.raises(SystemExit) as usage:  # neither stage= nor --all
-        share.cli(["export", "--out", str(archive)])
+        share_cli.cli(["export", "--out", str(archive)])
     assert usage.value.code == 2 and "stage=<name>) or --all" in capsys.readouterr().err
 
 
 def test_why_names_hits_and_what_a_miss_changed(source, capsys):
-    from pipeline.engine import why
+    from pipeline.engine import why_cli
 
     cache_dir = source.root / "cache"
-    assert why.report(Resolver(_cfg(cache_dir), code=source.code), "trajectory") == [
+    assert why_cli.report(Resolver(_cfg(cache_dir), code=source.code), "trajectory") == [
         f"hw_train: hit {source.hw.key}", f"trajectory: hit {source.traj.key}"]
-    moved = why.report(Resolver(_cfg(cache_dir, "shield.K_mm=1.5"), code=source.code),
+    moved = why_cli.report(Resolver(_cfg(cache_dir, "shield.K_mm=1.5"), code=source.code),
                        "trajectory")
     assert moved[0] == f"hw_train: hit {source.hw.key}"
     assert moved[1].startswith("trajectory: miss ") and "shield.K_mm 2.0 -> 1.5" in moved[1]
-    assert why.cli([*TINY, f"cache.dir={cache_dir}"]) == 0
+    assert why_cli.cli([*TINY, f"cache.dir={cache_dir}"]) == 0
     assert "trajectory: " in capsys.readouterr().out
-    assert why.cli(["profile=smoke"]) == 2  # no stage named
+    assert why_cli.cli(["profile=smoke"]) == 2  # no stage named

@@ -66,7 +66,13 @@ def code_digest(source: str) -> bytes:
     return ast.dump(tree, include_attributes=False).encode()
 
 
-def source_fingerprint(packages: Iterable[str] = ("madqn", "pipeline/stages")) -> str:
+# the code that computes results: the library, the stages, and the engine's stage context
+# and plant factories (what every stage runs its conditions through)
+RESULT_CODE = ("madqn", "pipeline/stages", "pipeline/engine/context.py",
+               "pipeline/engine/plants.py")
+
+
+def source_fingerprint(packages: Iterable[str] = RESULT_CODE) -> str:
     """Hash of the code that computes results (figure code is not part of it): every
     ``.py`` file under each of ``packages``, folders or single files (root-relative), by
     :func:`code_digest` (docstrings and comments do not count)."""

@@ -168,6 +168,10 @@ class SimTrainConf:
     target_mm: list[float] = field(default_factory=lambda: [10.0, -10.0])
 
 
+HW_TRAIN_INITS = ("scratch", "sim")  # HwTrainConf.init's choices
+NITINOL_INITS = ("scratch", "nylon")  # NitinolConf.init's choices
+
+
 @dataclass
 class HwTrainConf:
     episodes: int = 100

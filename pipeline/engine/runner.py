@@ -22,6 +22,7 @@ from omegaconf.errors import ConfigAttributeError, ConfigKeyError
 
 from pipeline.engine import cache as cache_mod
 from pipeline.engine import cores, registry, why
+from pipeline.engine.context import StageContext
 from pipeline.engine.progress import quiet_libraries
 from pipeline.engine.registry import STAGE_NAMES, StageModule
 
@@ -143,7 +144,6 @@ class Resolver:
     def ensure(self, name: str, force: bool = False) -> cache_mod.Entry:
         if name in self.entries and not force:
             return self.entries[name]
-        from pipeline.stages.common import StageContext
 
         mod = stage_module(name)
         key = self.key(name)

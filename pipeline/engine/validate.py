@@ -18,7 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from madqn import validate as v
 from madqn.validate import InvalidValue
-from pipeline.engine.config import controller_kinds
+from pipeline.engine.config import HW_TRAIN_INITS, NITINOL_INITS, controller_kinds
 
 PLANT_KINDS = ("cc", "twin", "remote")
 ROBOT_MODELS = ("twin", "nitinol")
@@ -59,11 +59,10 @@ def validate(cfg: DictConfig, choices: Mapping[str, Any] | None = None,
     _agents(c)
     _shield("shield", c["shield"])
     from madqn.task import TERMINATIONS
-    from pipeline.stages import hw_train, nitinol
 
     v.check_choice("task.termination", c["task"]["termination"], TERMINATIONS)
-    v.check_choice("hw_train.init", c["hw_train"]["init"], hw_train.INITS)
-    v.check_choice("nitinol.init", c["nitinol"]["init"], nitinol.INITS)
+    v.check_choice("hw_train.init", c["hw_train"]["init"], HW_TRAIN_INITS)
+    v.check_choice("nitinol.init", c["nitinol"]["init"], NITINOL_INITS)
     reach = _robot_reach(c)
     for stage in sorted(stages_of(cfg, c["stage"]["name"]) if stages is None else stages):
         if stage in STAGE_RULES:

@@ -19,7 +19,8 @@ import yaml
 from omegaconf import DictConfig, OmegaConf
 
 from madqn.calibration import Calibration, Excitation, calibrate, run_excitation
-from pipeline.stages.common import EFFECT_KEYS, StageContext, make_plants
+from pipeline.engine.context import StageContext
+from pipeline.engine.plants import EFFECT_KEYS, make_plants
 
 CONFIG = ("seed", "robot", "plant", "effects", "scene.gravity", "payload.payloads_g", "source")
 

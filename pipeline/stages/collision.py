@@ -1,14 +1,9 @@
 """Section IV-F / Fig. 11: the circle under two 2 N rod contacts at mid length."""
 
 from madqn.run import run_trajectory
-from pipeline.stages.common import (
-    StageContext,
-    after_hw_train,
-    path_of,
-    scene_description,
-    shield_on,
-    trained_policy,
-)
+from pipeline.engine.context import StageContext
+from pipeline.engine.plants import scene_description
+from pipeline.stages.common import after_hw_train, path_of, shield_on, trained_policy
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "scene.rod", "agent",
           "shield", "collision", "trajectory.lead_in_steps")

@@ -4,12 +4,12 @@ with shielded MADQN, unshielded MADQN and KMOC."""
 
 from madqn.run import run_episodes, run_trajectory
 from madqn.shield import OFF
+from pipeline.engine.context import StageContext
+from pipeline.engine.plants import scene_description
 from pipeline.stages.common import (
-    StageContext,
     after_hw_train,
     kmoc_baselines,
     path_of,
-    scene_description,
     shield_on,
     termination,
     trained_policy,

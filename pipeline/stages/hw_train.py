@@ -8,16 +8,18 @@ Training shields with the paper's K and beta (:func:`training_shield`), so the t
 
 from madqn.run import train
 from madqn.shield import OFF, ShieldConfig
-from pipeline.stages.common import StageContext, load_checkpoint, make_controller, termination
+from pipeline.engine.config import HW_TRAIN_INITS
+from pipeline.engine.context import StageContext
+from pipeline.stages.common import load_checkpoint, make_controller, termination
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "agent", "baseline_dqn",
           "task", "shield.distance", "shield.safe_set", "shield.min_boundary_mm", "hw_train")
-INITS = ("scratch", "sim")
 
 
 def upstream(cfg) -> list[str]:
-    if cfg.hw_train.init not in INITS:
-        raise ValueError(f"hw_train.init must be one of {INITS}, got {cfg.hw_train.init!r}")
+    if cfg.hw_train.init not in HW_TRAIN_INITS:
+        raise ValueError(f"hw_train.init must be one of {HW_TRAIN_INITS}, "
+                         f"got {cfg.hw_train.init!r}")
     return ["sim_train"] if cfg.hw_train.init == "sim" else []
 
 

@@ -21,7 +21,7 @@ from madqn.robot.probe import (
     workspace_pulls,
 )
 from madqn.run import EPISODE_COLUMNS, RunResult
-from pipeline.stages.common import StageContext
+from pipeline.engine.context import StageContext
 
 CONFIG = ("robot.params", "payload.payloads_g")
 

@@ -5,8 +5,9 @@ from omegaconf import OmegaConf
 
 from madqn.plant import make_plant
 from madqn.run import run_trajectory, train
+from pipeline.engine.config import NITINOL_INITS
+from pipeline.engine.context import StageContext
 from pipeline.stages.common import (
-    StageContext,
     kmoc_baselines,
     load_checkpoint,
     make_controller,
@@ -16,12 +17,12 @@ from pipeline.stages.common import (
 )
 
 CONFIG = ("seeds", "seed", "plant", "agent", "baseline_kmoc", "task", "shield", "nitinol")
-INITS = ("scratch", "nylon")
 
 
 def upstream(cfg) -> list[str]:
-    if cfg.nitinol.init not in INITS:
-        raise ValueError(f"nitinol.init must be one of {INITS}, got {cfg.nitinol.init!r}")
+    if cfg.nitinol.init not in NITINOL_INITS:
+        raise ValueError(f"nitinol.init must be one of {NITINOL_INITS}, "
+                         f"got {cfg.nitinol.init!r}")
     return ["hw_train"] if cfg.nitinol.init == "nylon" else []
 
 

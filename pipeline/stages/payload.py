@@ -2,8 +2,8 @@
 against KMOC. The robot was trained without payload; MADQN keeps learning online."""
 
 from madqn.run import run_episodes, run_trajectory
+from pipeline.engine.context import StageContext
 from pipeline.stages.common import (
-    StageContext,
     after_hw_train,
     kmoc_baselines,
     path_of,

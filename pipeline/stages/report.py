@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from pipeline.engine.context import StageContext
 from pipeline.results.publish import CONFIG
-from pipeline.stages.common import StageContext
 
 __all__ = ["CONFIG", "compute", "publish", "upstream"]
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+from pipeline.engine.context import StageContext
 from pipeline.results import robustness_map as rm
-from pipeline.stages.common import StageContext
 
 CONFIG = ("seeds", "seed", "robustness")
 # compute resolves each point's stages from the whole config: not strict, since the keys

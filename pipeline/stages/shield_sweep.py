@@ -6,7 +6,8 @@ job); this stage runs it in one process so that `make figures` can draw it.
 
 from madqn.run import run_trajectory
 from madqn.shield import ShieldConfig
-from pipeline.stages.common import StageContext, after_hw_train, path_of, shield_on, trained_policy
+from pipeline.engine.context import StageContext
+from pipeline.stages.common import after_hw_train, path_of, shield_on, trained_policy
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "agent", "shield",
           "shield_sweep", "trajectory")

@@ -2,7 +2,8 @@
 
 from madqn.robot.cc import CCPlant
 from madqn.run import train
-from pipeline.stages.common import StageContext, make_controller, termination
+from pipeline.engine.context import StageContext
+from pipeline.stages.common import make_controller, termination
 
 CONFIG = ("seeds", "seed", "agent", "baseline_dqn", "task", "sim_train")
 

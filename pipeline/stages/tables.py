@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from pipeline.engine.context import StageContext
 from pipeline.results import publish as outputs
 from pipeline.results.publish import CONFIG, key_extra, publish, upstream
-from pipeline.stages.common import StageContext
 
 __all__ = ["CONFIG", "compute", "key_extra", "publish", "upstream"]
 

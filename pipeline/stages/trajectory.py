@@ -5,7 +5,8 @@ Each condition starts from the hardware-trained weights and keeps learning onlin
 
 from madqn.run import run_trajectory
 from madqn.shield import OFF
-from pipeline.stages.common import StageContext, after_hw_train, path_of, shield_on, trained_policy
+from pipeline.engine.context import StageContext
+from pipeline.stages.common import after_hw_train, path_of, shield_on, trained_policy
 
 CONFIG = ("seeds", "seed", "robot", "plant", "effects", "scene.gravity", "agent", "shield",
           "trajectory")

@@ -1,0 +1,191 @@
+"""The stage context handed to every stage's ``compute``: the config, the scratch
+directory, the upstream entries, the stage's MCAP log and its frames (the engine builds it,
+:mod:`pipeline.engine.runner`)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from madqn.agents.base import Controller
+from madqn.plant import Observation, Plant
+from madqn.run import Condition, RunResult, reset_loop_time, run_stacked
+from madqn.shield import OFF, ShieldConfig
+from pipeline.engine import cores
+from pipeline.engine.cache import Entry
+from pipeline.engine.plants import make_plants, plant_source
+from pipeline.engine.progress import Progress
+from pipeline.engine.progress import wanted as progress_wanted
+from pipeline.results.stage_frames import canonical
+
+log = logging.getLogger("pipeline")
+
+
+class TaggedRecorder:
+    """Adds the condition columns to every row before it reaches the MCAP recorder, and
+    counts the rows for the progress lines (``pipeline.engine.progress``)."""
+
+    def __init__(self, recorder, tags: dict[str, Any], progress: Progress | None = None):
+        self.recorder, self.tags, self.progress = recorder, tags, progress
+
+    def on_step(self, row: dict, obs: Observation) -> None:
+        self.recorder.on_step({**row, **self.tags}, obs)
+        if self.progress is not None:
+            self.progress.step()
+        cores.poll()
+
+    def on_episode(self, row: dict) -> None:
+        self.recorder.on_episode({**row, **self.tags})
+        if self.progress is not None:
+            self.progress.episode()
+
+
+@dataclass
+class StageCondition:
+    """A condition of a stage, its plants not yet built (:meth:`StageContext.condition`)."""
+
+    tags: dict
+    controller: Controller
+    goal_mm: np.ndarray
+    shield: ShieldConfig
+    log_scene: dict | None
+    plants: dict
+
+
+@dataclass
+class StageContext:
+    """Handed to ``compute``: config, scratch directory, upstream entries, the logs.
+
+    Set ``meta`` (JSON-able facts the figures need, such as contact windows) before the
+    first call to :meth:`recorder`: it is written into the MCAP metadata too.
+    """
+
+    name: str
+    cfg: DictConfig
+    workdir: Path
+    upstream: dict[str, Entry]
+    key: str
+    config: dict
+    meta: dict = field(default_factory=dict)
+    _steps: list = field(default_factory=list)
+    _episodes: list = field(default_factory=list)
+    _mcap: Any = None
+    _plants: list = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        reset_loop_time()  # this stage's loops only (the manifest's loop_time_s)
+
+    @property
+    def seeds(self) -> list[int]:
+        return [int(self.cfg.seed) + i for i in range(int(self.cfg.seeds))]
+
+    def recorder(self, scene: dict | None = None, source: str | None = None,
+                 total_episodes: int | None = None, total_steps: int | None = None,
+                 **tags) -> TaggedRecorder:
+        """A recorder for one condition; the stage's single MCAP file opens on first use.
+
+        total_episodes, total_steps: the condition's size over all seeds, if known, for
+        the progress lines' "done of total" and time left.
+        """
+        if self._mcap is None:
+            from madqn.record import McapRecorder
+
+            self._mcap = McapRecorder(
+                self.workdir / "run.mcap", source=source or plant_source(self.cfg),
+                metadata={"config": self.config, "cache_key": self.key, "stage": self.name,
+                          "meta": self.meta}, scene=scene,
+                viz_every=int(self.cfg.cache.viz_every))
+        progress = (Progress(self.name, str(tags.get("condition", "")), total_episodes,
+                             total_steps) if progress_wanted() else None)
+        return TaggedRecorder(self._mcap, {"stage": self.name, **tags}, progress)
+
+    def plants(self, **condition) -> list[Plant]:
+        """One plant per seed for a condition (``make_plants`` keywords).
+
+        The previous condition's plants are closed first: a remote robot takes one
+        controlling client at a time.
+        """
+        self.close_plants()
+        self._plants = make_plants(self.cfg, len(self.seeds), **condition)
+        return self._plants
+
+    def close_plants(self) -> None:
+        for p in self._plants:
+            gap_s = getattr(p, "max_gap_s", None)  # a robot link's longest armed silence
+            if gap_s is not None and gap_s > self.meta.get("link_worst_gap_ms", 0.0) / 1000:
+                self.meta["link_worst_gap_ms"] = round(1000 * gap_s, 1)
+                self.meta["link_worst_gap_where"] = p.max_gap_where
+            p.close()
+        self._plants = []
+
+    def condition(self, tags: dict, controller: Controller, goal_mm, shield: ShieldConfig = OFF,
+                  log_scene: dict | None = None, **plants) -> StageCondition:
+        """One condition for :meth:`run`: its tags (``condition`` and the columns), the
+        controller, the target (2,) or path (T, 2), the shield, the scene description for
+        the log's 3D view, and the ``make_plants`` keywords of its plants (built when it
+        runs)."""
+        return StageCondition(dict(tags), controller, np.asarray(goal_mm, dtype=float), shield,
+                              log_scene, plants)
+
+    def run(self, run: Callable[..., RunResult], conditions: list[StageCondition],
+            **common) -> None:
+        """Run conditions (``run_episodes`` or ``run_trajectory`` with keywords ``common``)
+        and keep each result under its tags. Local plants run stacked, ``stack_slots`` seed
+        slots a pass (same numbers as one by one: ``madqn.run.run_stacked``); a remote
+        robot runs them one at a time, one connection each."""
+        one_by_one = self.cfg.plant.kind == "remote"
+        groups = [[c] for c in conditions] if one_by_one else [conditions]
+        for group in groups:
+            self.close_plants()
+            stacked = []
+            for c in group:
+                plants = make_plants(self.cfg, len(self.seeds), **c.plants)
+                self._plants += plants
+                stacked.append(Condition(plants, c.controller, c.goal_mm, c.shield,
+                                         self.recorder(scene=c.log_scene, **c.tags), self.seeds))
+            results = run_stacked(run, stacked, max_slots=int(self.cfg.stack_slots), **common)
+            for c, res in zip(group, results, strict=True):
+                self.add(res, **c.tags)
+        self.close_plants()
+
+    def add(self, result: RunResult, **tags) -> RunResult:
+        """Keep a run's frames, tagged with its condition columns."""
+        tags = {"stage": self.name, **tags}
+        for frame, store in ((result.steps, self._steps), (result.episodes, self._episodes)):
+            frame = frame.copy()
+            for k, v in tags.items():
+                if k not in frame.columns:
+                    frame[k] = v
+            store.append(frame)
+        return result
+
+    def finish(self, meta: dict | None) -> dict:
+        """Write the frames and close the log; returns the manifest body."""
+        self.close_plants()
+        if "link_worst_gap_ms" in self.meta:
+            log.info("[%s] robot link: longest silence while commanded %.1f ms (%s)", self.name,
+                     self.meta["link_worst_gap_ms"], self.meta["link_worst_gap_where"])
+        if meta and self._mcap is not None:
+            raise ValueError(f"stage {self.name} returned meta {sorted(meta)} after its log "
+                             "was opened; set ctx.meta before the first recorder() call")
+        if self._mcap is not None:
+            self._mcap.set_condition_order(list(dict.fromkeys(
+                str(f["condition"].iloc[0]) for f in self._steps
+                if "condition" in f.columns and len(f))))
+            self._mcap.close()
+        self.meta.update(meta or {})
+        steps = canonical(pd.concat(self._steps, ignore_index=True)) if self._steps else None
+        if steps is not None:
+            steps.to_parquet(self.workdir / "summary.parquet", index=False)
+            canonical(pd.concat(self._episodes, ignore_index=True)).to_parquet(
+                self.workdir / "episodes.parquet", index=False)
+        return {"meta": self.meta, "config": self.config,
+                "rows": 0 if steps is None else len(steps),
+                "loop_time_s": {k: round(v, 3) for k, v in reset_loop_time().items()}}

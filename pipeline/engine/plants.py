@@ -1,0 +1,107 @@
+"""The plants of a stage's condition from the config: the twin (with its effects, scene
+and calibration), the CC model or a remote robot."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import yaml
+from omegaconf import DictConfig, OmegaConf
+
+from madqn.plant import Plant, make_plant
+
+log = logging.getLogger("pipeline")
+# the twin's effect parameters (madqn.robot.effects.EffectsConfig)
+EFFECT_KEYS = ("delay_steps", "latency_ms", "backlash_mm", "capstan_mu", "noise_mm", "bias_mm",
+               "dropout_p")
+
+
+def plant_source(cfg: DictConfig, model: str | None = None) -> str:
+    kind = cfg.plant.kind
+    return "remote" if kind == "remote" else ("cc" if kind == "cc" else model or cfg.robot.model)
+
+
+def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict | None = None,
+                payload_g: float = 0.0, scene: str = "free", **scene_params) -> list[Plant]:
+    """``n`` plants of the configured kind for one condition of an experiment.
+
+    model: the simulated robot (``twin`` or ``nitinol``; default ``cfg.robot.model``).
+    params: robot parameters (default ``cfg.robot.params``).
+    payload_g (g), scene and scene_params: the condition; a remote robot is asked for the
+    same payload and scene keyword arguments as a local one (nitinol: payload only), the
+    robot's own parameters stay the server's.
+    """
+    kind = cfg.plant.kind
+    model = model or cfg.robot.model
+    if kind == "remote":
+        from dataclasses import asdict, is_dataclass
+
+        if n != 1:
+            raise ValueError("plant=remote drives one physical robot: run with seeds=1")
+        p = cfg.plant
+        remote: dict[str, Any] = {"payload_g": float(payload_g)}
+        if model == "twin":
+            sp = {**scene_kwargs(cfg, scene), **scene_params}
+            if is_dataclass(sp.get("foam")):  # Foam goes over the wire as a dict of its fields
+                sp["foam"] = asdict(sp["foam"])
+            remote.update(scene=scene, scene_params=sp)
+        return [make_plant("remote", host=p.host, port=p.port, token=p.token,
+                           connect_timeout_s=p.connect_timeout_s, read_timeout_s=p.read_timeout_s,
+                           tls_ca=p.tls_ca, tls_fingerprint=p.tls_fingerprint, **remote)]
+    if kind == "cc":
+        if payload_g or scene != "free":
+            log.warning("plant=cc models no loads: payload %s g and scene %r ignored", payload_g,
+                        scene)
+        return [make_plant("cc") for _ in range(n)]
+    if kind != "twin":
+        raise ValueError(f"unknown plant kind {kind!r}; valid names: cc, remote, twin")
+    kw = dict(params if params is not None else OmegaConf.to_container(cfg.robot.params))
+    if model == "twin" and cfg.robot.get("calibration"):  # explicit params win
+        kw = {**calibrated_params(cfg), **kw}
+    kw.update(twin_effects(cfg) if model == "twin" else {})
+    kw["payload_g"] = float(payload_g)
+    if model == "twin":
+        kw.update({"scene": scene, **scene_kwargs(cfg, scene), **scene_params})
+    return [make_plant(model, **kw) for _ in range(n)]
+
+
+def scene_description(cfg: DictConfig, scene: str, **scene_params) -> dict:
+    """The twin's JSON description of a scene (foam, rod) for the 3D view of the log."""
+    plant = make_plant("twin", **{"scene": scene, **scene_kwargs(cfg, scene), **scene_params})
+    plant.reset(seed=0)
+    return plant.describe_scene()
+
+
+def twin_effects(cfg: DictConfig) -> dict:
+    """The twin's effect keywords; a declared but unset (null) value keeps what the robot
+    parameters or a calibration give."""
+    kw = {"effects": bool(cfg.effects.enabled)}
+    kw.update({k: v for k, v in OmegaConf.to_container(cfg.effects.params).items()
+               if v is not None})
+    return kw
+
+
+def scene_kwargs(cfg: DictConfig, scene: str) -> dict:
+    """Twin keyword arguments for a scene; empty config values keep the twin's defaults."""
+    kw: dict[str, Any] = {}
+    if cfg.scene.gravity is not None:
+        kw["gravity"] = tuple(cfg.scene.gravity)
+    if scene == "foam" and cfg.scene.foam:
+        from madqn.robot.scene import Foam
+
+        kw["foam"] = Foam(**OmegaConf.to_container(cfg.scene.foam))
+    if scene == "rod":
+        kw.update(OmegaConf.to_container(cfg.scene.rod))
+    return kw
+
+
+def calibrated_params(cfg: DictConfig) -> dict:
+    """Twin keywords from ``robot.calibration`` (a calibration.yaml); effect values are
+    dropped when ``effects.enabled`` is false."""
+    data = yaml.safe_load(Path(cfg.robot.calibration).read_text())
+    params = dict(data["params"])
+    if not cfg.effects.enabled:
+        params = {k: v for k, v in params.items() if k not in EFFECT_KEYS}
+    return params
