@@ -89,6 +89,7 @@ def test_a_one_seed_run_gets_a_verdict_and_the_label(tmp_path):
     md = (tmp_path / "results.md").read_text()
     assert f"reproduced ({one_run.BASIS})" in md and f"holds ({one_run.BASIS})" in md
     assert "1 of the 1 statements and 1 of the 1 reported numbers" in md
+    assert "(0 of the 1 rest on a 95 % interval" in md  # not on its own seeds
     back = pd.read_csv(tmp_path / "claims.csv")
     assert back["basis"].iloc[0] == one_run.BASIS
     page = build_page(rows, claims)

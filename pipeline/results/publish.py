@@ -29,13 +29,14 @@ def upstream(cfg) -> list[str]:
 
 
 def key_extra(cfg) -> dict:
-    """Figure code, the paper's numbers and (recorded) the input files also key the output."""
+    """Figure code, the paper's numbers and (recorded) the input files also key the output;
+    a one-seed or recorded run also the twin's per-seed values its verdicts borrow."""
     h = hashlib.sha256()
     files = [ROOT / f for f in PAPER_FILES]
     if cfg.source.kind == "recorded":
         files += sorted(Path(cfg.source.dir).glob("*.mcap"))
-    if int(cfg.seeds) == 1:  # one run borrows the twin's spread (readings item 20)
-        files.append(ROOT / "data" / "results" / "per_seed.csv")
+    if int(cfg.seeds) == 1 or cfg.source.kind == "recorded":
+        files.append(ROOT / "data" / "results" / "per_seed.csv")  # the twin's spread (item 20)
     for f in files:
         if f.exists():
             h.update(f.name.encode() + f.read_bytes())

@@ -52,8 +52,12 @@ def display_rows(rows: pd.DataFrame) -> pd.DataFrame:
 def with_basis(frame: pd.DataFrame) -> pd.Series:
     """The verdicts, each with what it rests on where that is not the run's own seeds
     (``basis``, readings item 20)."""
-    basis = frame["basis"].fillna("") if "basis" in frame else pd.Series("", frame.index)
-    return frame["verdict"] + basis.map(lambda b: f" ({b})" if b else "")
+    return frame["verdict"] + basis_of(frame).map(lambda b: f" ({b})" if b else "")
+
+
+def basis_of(frame: pd.DataFrame) -> pd.Series:
+    """The ``basis`` column ('' where absent or empty)."""
+    return frame["basis"].fillna("") if "basis" in frame else pd.Series("", frame.index)
 
 
 def markdown_table(frame: pd.DataFrame) -> str:
@@ -97,6 +101,11 @@ def claims_display(claims: pd.DataFrame) -> pd.DataFrame:
         "detail": claims["detail"], "deviation": claims["deviation"]})
 
 
+def own_interval(frame: pd.DataFrame) -> pd.Series:
+    """Which verdicts rest on the run's own seeds (not on the twin's spread, item 20)."""
+    return (frame["verdict"] != "-") & (basis_of(frame) == "")
+
+
 def note_lines(rows: pd.DataFrame, claims: pd.DataFrame) -> list[str]:
     """Item 20's sentence and a blank line, or nothing (:mod:`pipeline.results.one_run`)."""
     from pipeline.results.one_run import headline_note
@@ -132,7 +141,7 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                 + ", ".join(f"{by_verdict.get(v, 0)} {said[v]}" for v in CLAIM_VERDICTS)
                 + f" (of {len(counted)})")
     claim_line = (f"Each statement of data/paper/claims.yaml once, judged over seeds "
-                  f"({int((counted['verdict'] != '-').sum())} of the {len(counted)} rest on a "
+                  f"({int(own_interval(counted).sum())} of the {len(counted)} rest on a "
                   f"95 % interval over up to {n_seeds} seeds; the rules are docs/readings.md "
                   f"items 12, 13 and 15; an interval that straddles its threshold is "
                   f"inconclusive). Beside them, not counted: "
@@ -150,7 +159,7 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                 "the per-seed log ratio against the bands 0.8-1.25 and 0.5-2 "
                 "(docs/readings.md item 11; a straddled edge is inconclusive).", "",
                 f"Reported numbers: {judged} (of {len(rows)} rows; "
-                f"{int((rows['verdict'] != '-').sum())} rest on an interval over seeds).", "",
+                f"{int(own_interval(rows).sum())} rest on an interval over seeds).", "",
                 markdown_table(shown), "", "## Deviations", ""]
     md_parts += ([markdown_table(deviations[["experiment", "condition", "metric", "deviation"]])]
                  if len(deviations) else ["No number listed."])
