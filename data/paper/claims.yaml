@@ -1,6 +1,6 @@
 # Every checkable statement of the paper, once: the rows of the claims table
 # (figures/claims.csv, the claims section of figures/results.md). docs/readings.md items 12,
-# 13 and 15 define the measures and rules; pipeline/results/claim_checks.py computes them.
+# 13, 15 and 16-19 define the measures and rules; pipeline/results/claim_checks.py computes them.
 #
 #   id:        the statement's name in this file
 #   claim:     the table's row name; {field}s are filled from each item of `each`
@@ -9,7 +9,6 @@
 #   measure:   what is measured, in words
 #   rule:      how the verdict is judged (readings item 12 and 15):
 #              margin      the per-seed margin's t-interval against 0 (A beats B, a threshold)
-#              majorities  Clopper-Pearson intervals of two fractions of seeds against 1/2
 #              within      the per-seed values' t-interval against a band [lo, hi]
 #              exact       a deterministic comparison (no seeds)
 #   check:     the function of pipeline.results.claim_checks.CHECKS; args: its arguments
@@ -17,6 +16,9 @@
 #   readings:  second readings of the same statement: sensitivity rows beside it, never
 #              counted (same fields as a claim, without quote)
 #   counted:   claim (the headline counts it; the default) or summary (reported beside)
+#   kmoc:      on a second reading of a KMOC-dependent statement, the KMOC reading it runs
+#              (2d, feedforward, open; docs/readings.md item 16); the headline is counted
+#              again under each, that row standing for its primary
 #   significant: where the quote says "significantly", the smallest relative effect the
 #              word implies (docs/readings.md item 12), judged in the column `significant`
 claims:
@@ -54,8 +56,9 @@ claims:
     args: {stage: sim_train}
     readings:
       - claim: "sim_train: MADQN converges within 100 episodes, single DQN does not"
-        measure: fractions of seeds whose rolling tail error stays under 0.35 mm
-        rule: majorities
+        measure: per seed, the smaller of 0.35 mm minus MADQN's and the single agent's minus
+          0.35 mm, of the 10-episode rolling error at the last episode (readings item 17)
+        rule: margin
         check: convergence
         args: {stage: sim_train}
 
@@ -66,10 +69,18 @@ claims:
     section: III
     figure: fig04_rewards
     stage: sim_train
-    measure: spread of the summed return about its trailing mean, single minus MADQN
+    measure: the across-seed standard deviation of the return, averaged over the episodes,
+      the single agent's minus the larger of MADQN's two agents' (each agent's own
+      reward), per seed by the jackknife over seeds (readings item 19)
     rule: margin
-    check: return_spread
+    check: return_sd
     args: {stage: sim_train}
+    readings:
+      - claim: "sim_train: the single agent's return spreads more about its trailing mean"
+        measure: spread of the summed return about its trailing mean, single minus MADQN
+        rule: margin
+        check: return_spread
+        args: {stage: sim_train}
 
   - id: sim_fewer_steps
     claim: "sim_train: MADQN needs fewer steps than single DQN"
@@ -95,27 +106,40 @@ claims:
     section: IV-B
     figure: fig06_hw_training
     stage: hw_train
-    measure: fractions of seeds whose 10-episode rolling error stays under 0.35 mm through
-      episode 100 (readings item 13)
-    rule: majorities
+    measure: per seed, the smaller of 0.35 mm minus MADQN's and the single agent's minus
+      0.35 mm, of the 10-episode rolling error at episode 100 (readings item 17)
+    rule: margin
     check: convergence
     args: {stage: hw_train}
     readings:
       - claim: "hw_train: MADQN converges within 100 episodes (under 0.25 mm), single DQN does not"
         measure: the same with the band at Section IV-B's 0.25 mm level
-        rule: majorities
+        rule: margin
         check: convergence
         args: {stage: hw_train, below_mm: 0.25}
       - claim: "hw_train: MADQN converges within 100 episodes (under 0.5 mm), single DQN does not"
         measure: the same with a 0.5 mm band
-        rule: majorities
+        rule: margin
         check: convergence
         args: {stage: hw_train, below_mm: 0.5}
       - claim: "hw_train: MADQN arrives by episode 100, single DQN does not"
-        measure: fractions of seeds most of whose last 10 episodes end by arrival
-        rule: majorities
+        measure: per seed, the smaller of MADQN's and 1 minus the single agent's fraction
+          of the last 10 episodes ended by arrival, minus 1/2
+        rule: margin
         check: convergence
         args: {stage: hw_train, by: arrival}
+
+  - id: hw_faster
+    claim: "hw_train: MADQN converges in fewer episodes than single DQN"
+    quote: "MADQN converged faster"
+    section: IV-B
+    figure: fig06_hw_training
+    stage: hw_train
+    measure: per seed, the single agent's convergence episode minus MADQN's, a seed that
+      does not converge counted at the episodes run + 1 (readings item 17)
+    rule: margin
+    check: faster
+    args: {stage: hw_train}
 
   - id: hw_third
     claim: "hw_train: MADQN trains in a third of the single agent's time"
@@ -137,7 +161,7 @@ claims:
 
   - id: hw_fewer_steps
     claim: "hw_train: MADQN needs fewer steps than single DQN"
-    quote: "MADQN converged faster and used significantly less iteration numbers per episode"
+    quote: "used significantly less iteration numbers per episode"
     section: IV-B
     figure: fig06_hw_training
     stage: hw_train
@@ -149,12 +173,14 @@ claims:
 
   - id: shield_rms
     claim: "shielding lowers the {shape} RMS"
-    quote: "Shielding improved the accuracy as it constrained the motor movement in real-time
-      based on the actual tracking condition"
+    quote: "shielding led to significant RMS error reduction ... Shielding improved the
+      accuracy as it constrained the motor movement in real-time based on the actual
+      tracking condition"
     section: IV-C
     figure: fig07_trajectory
     stage: trajectory
     measure: tracked RMS error, unshielded minus shielded
+    significant: 0.1  # "significant(ly)": at least 10 % of the worse arm (item 12)
     rule: margin
     check: less
     args: {stage: trajectory, metric: track_rms, better: "{shape}/shield",
@@ -174,6 +200,20 @@ claims:
            worse: "{shape}/no_shield"}
     each: [{shape: circle}, {shape: square}, {shape: infinity}]
 
+  - id: shield_babbling
+    claim: "shielding decreases the babbling at the start of the {shape}"
+    quote: "Shielding also helped decrease the babbling motion during initialization"
+    section: IV-C
+    figure: fig07_trajectory
+    stage: trajectory
+    measure: sign reversals of the applied cable steps per step over the first 40 steps of
+      the run (readings item 18), unshielded minus shielded
+    rule: margin
+    check: babbling
+    args: {stage: trajectory, better: "{shape}/shield", worse: "{shape}/no_shield",
+           first_steps: 40}
+    each: [{shape: circle}, {shape: square}, {shape: infinity}]
+
   - id: submillimetre
     claim: "every shielded RMS < 1 mm"
     quote: "Shielded MADQN enabled the robot to perform point and trajectory tracking with
@@ -182,24 +222,32 @@ claims:
     section: Abstract
     figure: fig_reproduced_vs_reported
     stage: trajectory, payload, foam, collision, nitinol
-    measure: 1 mm minus the largest seed-mean RMS of the shielded MADQN conditions
+    measure: per seed, 1 mm minus that seed's largest RMS over every shielded MADQN condition
+      (readings item 17)
     rule: margin
     check: submillimetre
     args: {threshold_mm: 1.0}
 
   - id: payload_success
-    claim: "payload point RMS < 0.35 mm at {grams} g"
+    claim: "payload success rate rises with online steps at {grams} g"
     quote: "success was defined as reaching the target position within a threshold of
-      0.35 mm ... The online learning feature of MADQN enabled relatively fast learning
-      speed and low error even with large external payloads"
+      0.35 mm ... illustrates the success rate as a function of the online training steps"
     section: IV-D
     figure: fig08_payload_point
     stage: payload
-    measure: 0.35 mm minus the point RMS over the episodes
+    measure: per seed, the fraction of episodes ending within 0.35 mm over the second half
+      of the episodes minus over the first half (readings item 18)
     rule: margin
-    check: below
-    args: {stage: payload, metric: point_rms, condition: "point/{grams}g", threshold_mm: 0.35}
+    check: success_rises
+    args: {stage: payload, condition: "point/{grams}g", threshold_mm: 0.35}
     each: [{grams: 0}, {grams: 10}, {grams: 30}]
+    readings:
+      - claim: "payload point RMS < 0.35 mm at {grams} g"
+        measure: 0.35 mm minus the point RMS over the episodes
+        rule: margin
+        check: below
+        args: {stage: payload, metric: point_rms, condition: "point/{grams}g",
+               threshold_mm: 0.35}
 
   - id: payload_improves
     claim: "payload point tracking improves with online steps at {grams} g"
@@ -226,9 +274,24 @@ claims:
     check: less
     args: {stage: payload, metric: track_rms, better: "{shape}/madqn", worse: "{shape}/kmoc"}
     each: [{shape: circle}, {shape: square}]
-    readings:
-      - claim: "MADQN beats open-loop KMOC: payload {shape}"
-        measure: tracked RMS at 30 g, open-loop KMOC minus MADQN (readings item 9)
+    readings:  # every KMOC reading (readings item 16)
+      - claim: "MADQN beats KMOC (the 2-D loop): payload {shape}"
+        measure: tracked RMS at 30 g, KMOC (the 2-D loop) minus MADQN
+        kmoc: 2d
+        rule: margin
+        check: less
+        args: {stage: payload, metric: track_rms, better: "{shape}/madqn",
+               worse: "{shape}/kmoc_2d"}
+      - claim: "MADQN beats KMOC (feed-forward): payload {shape}"
+        measure: tracked RMS at 30 g, KMOC (feed-forward) minus MADQN
+        kmoc: feedforward
+        rule: margin
+        check: less
+        args: {stage: payload, metric: track_rms, better: "{shape}/madqn",
+               worse: "{shape}/kmoc_ff"}
+      - claim: "MADQN beats KMOC (open-loop): payload {shape}"
+        measure: tracked RMS at 30 g, KMOC (open-loop) minus MADQN
+        kmoc: open
         rule: margin
         check: less
         args: {stage: payload, metric: track_rms, better: "{shape}/madqn",
@@ -247,9 +310,24 @@ claims:
     check: less
     args: {stage: nitinol, metric: track_rms, better: "{shape}/madqn", worse: "{shape}/kmoc"}
     each: [{shape: circle}, {shape: square}]
-    readings:
-      - claim: "MADQN beats open-loop KMOC: nitinol {shape}"
-        measure: tracked RMS under 10 g, open-loop KMOC minus MADQN (readings item 9)
+    readings:  # every KMOC reading (readings item 16)
+      - claim: "MADQN beats KMOC (the 2-D loop): nitinol {shape}"
+        measure: tracked RMS under 10 g, KMOC (the 2-D loop) minus MADQN
+        kmoc: 2d
+        rule: margin
+        check: less
+        args: {stage: nitinol, metric: track_rms, better: "{shape}/madqn",
+               worse: "{shape}/kmoc_2d"}
+      - claim: "MADQN beats KMOC (feed-forward): nitinol {shape}"
+        measure: tracked RMS under 10 g, KMOC (feed-forward) minus MADQN
+        kmoc: feedforward
+        rule: margin
+        check: less
+        args: {stage: nitinol, metric: track_rms, better: "{shape}/madqn",
+               worse: "{shape}/kmoc_ff"}
+      - claim: "MADQN beats KMOC (open-loop): nitinol {shape}"
+        measure: tracked RMS under 10 g, KMOC (open-loop) minus MADQN
+        kmoc: open
         rule: margin
         check: less
         args: {stage: nitinol, metric: track_rms, better: "{shape}/madqn",
@@ -265,7 +343,7 @@ claims:
     measure: log(KMOC RMS / MADQN RMS) on the nitinol tube minus on the nylon robot at 30 g
     rule: margin
     check: larger_advantage
-    args: {shape: "{shape}", scale: log}
+    args: {shape: "{shape}", scale: log, kmoc: kmoc}
     each: [{shape: circle}, {shape: square}]
     readings:
       - claim: "MADQN's advantage over KMOC in mm is larger on the nitinol tube: {shape}"
@@ -273,6 +351,24 @@ claims:
         rule: margin
         check: larger_advantage
         args: {shape: "{shape}", scale: mm}
+      - claim: "MADQN's advantage over KMOC (the 2-D loop) is larger on the nitinol tube: {shape}"
+        measure: the same log ratio with KMOC (the 2-D loop) (readings item 16)
+        kmoc: 2d
+        rule: margin
+        check: larger_advantage
+        args: {shape: "{shape}", scale: log, kmoc: kmoc_2d}
+      - claim: "MADQN's advantage over KMOC (feed-forward) is larger on the nitinol tube: {shape}"
+        measure: the same log ratio with KMOC (feed-forward) (readings item 16)
+        kmoc: feedforward
+        rule: margin
+        check: larger_advantage
+        args: {shape: "{shape}", scale: log, kmoc: kmoc_ff}
+      - claim: "MADQN's advantage over KMOC (open-loop) is larger on the nitinol tube: {shape}"
+        measure: the same log ratio with KMOC (open-loop) (readings item 16)
+        kmoc: open
+        rule: margin
+        check: larger_advantage
+        args: {shape: "{shape}", scale: log, kmoc: kmoc_open}
 
   - id: foam_decline
     claim: "foam: the (10, 16) error declines over the repeats"
@@ -314,9 +410,24 @@ claims:
     args: {stage: foam, metric: track_rms, better: "line/{line}/madqn_shield",
            worse: "line/{line}/kmoc"}
     each: [{line: y10}, {line: y12}]
-    readings:
-      - claim: "shielded MADQN beats kmoc_open: foam line {line}"
-        measure: tracked RMS, open-loop KMOC minus shielded MADQN (readings item 9)
+    readings:  # every KMOC reading (readings item 16)
+      - claim: "shielded MADQN beats KMOC (the 2-D loop): foam line {line}"
+        measure: tracked RMS, KMOC (the 2-D loop) minus shielded MADQN
+        kmoc: 2d
+        rule: margin
+        check: less
+        args: {stage: foam, metric: track_rms, better: "line/{line}/madqn_shield",
+               worse: "line/{line}/kmoc_2d"}
+      - claim: "shielded MADQN beats KMOC (feed-forward): foam line {line}"
+        measure: tracked RMS, KMOC (feed-forward) minus shielded MADQN
+        kmoc: feedforward
+        rule: margin
+        check: less
+        args: {stage: foam, metric: track_rms, better: "line/{line}/madqn_shield",
+               worse: "line/{line}/kmoc_ff"}
+      - claim: "shielded MADQN beats KMOC (open-loop): foam line {line}"
+        measure: tracked RMS, KMOC (open-loop) minus shielded MADQN
+        kmoc: open
         rule: margin
         check: less
         args: {stage: foam, metric: track_rms, better: "line/{line}/madqn_shield",
