@@ -14,6 +14,12 @@ from pipeline.results.stage_frames import Summary
 
 SEED_FACTOR = {0: 0.95, 1: 1.0, 2: 1.05}  # mean exactly 1: seed means equal the levels
 PATTERN = np.sqrt([0.5, 1.5])  # RMS exactly 1 over any even number of samples
+
+
+def point_pattern(n: int) -> np.ndarray:
+    """``n >= 10`` episode errors of RMS exactly 1, falling: two at 2, then the rest level
+    (a success rate under a band between the two rises with the episodes, Fig. 8(a))."""
+    return np.r_[2.0, 2.0, np.full(n - 2, np.sqrt((n - 8) / (n - 2)))]
 DT_S = 0.05
 STEP_COLUMNS = [
     "seed", "episode", "step", "t_s", "phase", "target_x_mm", "target_y_mm", "tip_x_mm",
@@ -23,6 +29,9 @@ STEP_COLUMNS = [
     "q_yaw_mm", "contact_N", "payload_g", "epsilon"]
 Levels = Mapping[tuple[str, str], float]
 
+
+# KMOC's readings beside the closed loop (docs/readings.md item 16): RMS factors on it
+KMOC_OTHERS = (("kmoc_2d", 1.2), ("kmoc_ff", 1.5), ("kmoc_open", 2.0))
 
 def _path(shape: str, n: int) -> np.ndarray:
     """A target path ``(n, 2)`` in mm."""
@@ -71,8 +80,11 @@ def track(stage: str, condition: str, shape: str, level: float, controller: str,
                     **extra)
         error = np.r_[np.full(lead_in, 10.0), level * factor * np.resize(PATTERN, n)]
         target = np.r_[np.repeat(_path(shape, n)[:1], lead_in, axis=0), _path(shape, n)]
+        # the unshielded runs reverse their cable steps each step (Section IV-C's babbling)
+        sign = np.ones(n + lead_in) if shield else (-1.0) ** np.arange(n + lead_in)
         steps.append(_steps(target, error, ["lead_in"] * lead_in + ["track"] * n, seed,
-                            **cols))
+                            **{"action_pitch_mm": 0.1 * sign, "action_yaw_mm": 0.1 * sign,
+                               **cols}))
         episodes.append(_episodes(error[-1:], np.array([n + lead_in]), seed, **cols))
     return steps, episodes
 
@@ -85,7 +97,7 @@ def _points(stage: str, condition: str, level: float, controller: str, shield: b
     for seed, factor in SEED_FACTOR.items():
         cols = dict(stage=stage, condition=condition, controller=controller, shield=shield,
                     **extra)
-        final = level * factor * np.sort(np.resize(PATTERN, n))[::-1]
+        final = level * factor * point_pattern(n)
         ep = _episodes(final, np.full(n, 50), seed, **cols)
         st = _steps(np.tile([10.0, 8.0], (n, 1)), final, ["point"] * n, seed, **cols)
         steps.append(st.assign(episode=np.arange(n)))
@@ -161,13 +173,13 @@ def synthetic_summaries(levels: Levels | None = None) -> dict[str, Summary]:
                    c == "madqn", trajectory=shape, payload_g=30.0)
             for c, shapes in rep["payload"]["trajectory_30g"].items()
             for shape, v in shapes.items()]
-    # the open-loop KMOC reading, no report of its own: twice the closed loop's
-    pay += [track("payload", f"{shape}/kmoc_open", shape,
-                   at("payload", f"{shape}/kmoc_open", 2 * v), "kmoc_open", False,
-                   trajectory=shape, payload_g=30.0)
-            for shape, v in rep["payload"]["trajectory_30g"]["kmoc"].items()]
+    # KMOC's other readings, no report of their own: above the closed loop's
+    pay += [track("payload", f"{shape}/{c}", shape, at("payload", f"{shape}/{c}", k * v), c,
+                  False, trajectory=shape, payload_g=30.0)
+            for shape, v in rep["payload"]["trajectory_30g"]["kmoc"].items()
+            for c, k in KMOC_OTHERS]
     foam_rms = {**rep["foam"]["shield_point_rms"],
-                "10,16": rep["foam"]["shield_point_max_10_16"] / PATTERN.max()}
+                "10,16": rep["foam"]["shield_point_max_10_16"] / point_pattern(20).max()}
     foam = [_points("foam", f"point/{t}/{sh}", at("foam", f"point/{t}/{sh}", v * scale),
                     "madqn", sh == "shield", target=t)
             for t, v in foam_rms.items() for sh, scale in (("shield", 1.0), ("no_shield", 2.0))]
@@ -175,17 +187,17 @@ def synthetic_summaries(levels: Levels | None = None) -> dict[str, Summary]:
         foam += [track("foam", f"line/{line}/{c}", line, at("foam", f"line/{line}/{c}", v * k),
                         c.split("_")[0], c == "madqn_shield", line=line)
                  for c, k in (("madqn_shield", 1.0), ("madqn_no_shield", 1.6), ("kmoc", 2.0))]
-        foam += [track("foam", f"line/{line}/kmoc_open", line,
-                        at("foam", f"line/{line}/kmoc_open", v * 3.0), "kmoc_open", False,
-                        line=line)]
+        foam += [track("foam", f"line/{line}/{c}", line,
+                       at("foam", f"line/{line}/{c}", v * 1.5 * k), c, False, line=line)
+                 for c, k in KMOC_OTHERS]
     nit = [track("nitinol", f"{shape}/{c}", shape, at("nitinol", f"{shape}/{c}",
                                                        rep["nitinol"][c][shape]), c, c == "madqn",
                   trajectory=shape, payload_g=10.0)
            for c in ("madqn", "kmoc") for shape in ("circle", "square")]
-    nit += [track("nitinol", f"{shape}/kmoc_open", shape,
-                   at("nitinol", f"{shape}/kmoc_open", 2 * rep["nitinol"]["kmoc"][shape]),
-                   "kmoc_open", False, trajectory=shape, payload_g=10.0)
-            for shape in ("circle", "square")]
+    nit += [track("nitinol", f"{shape}/{c}", shape,
+                  at("nitinol", f"{shape}/{c}", k * rep["nitinol"]["kmoc"][shape]),
+                  c, False, trajectory=shape, payload_g=10.0)
+            for shape in ("circle", "square") for c, k in KMOC_OTHERS]
     # Section II-C: a larger K arrives later, a smaller one oscillates more
     sweep = [track("shield_sweep", f"K={k:g}/beta={b:g}", "circle", 0.45 - 0.05 * k + b,
                     "madqn", True, lead_in=3 + k, K_mm=float(k), beta=b)

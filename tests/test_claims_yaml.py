@@ -11,8 +11,8 @@ import yaml
 from synthetic import synthetic_summaries
 
 from pipeline.results import claim_checks as checks
+from pipeline.results import claim_tracking, paper
 from pipeline.results import claims as claims_mod
-from pipeline.results import paper
 from pipeline.results import seed_metrics as sm
 from pipeline.results.stage_frames import Summary
 from pipeline.results.verdict import judge_exact, judge_within
@@ -95,10 +95,10 @@ def test_online_improvement_and_decline_measures():
     assert sm.error_slope_per_seed(falling)[0] == pytest.approx(-0.3 / 19)
     assert np.isnan(sm.early_minus_late_per_seed(_episodes({0: [0.3] * 8}), 5)[0])
     flat = {"foam": Summary(pd.DataFrame(), falling.assign(condition="c"))}
-    assert checks.declines(flat, None, "foam", "c").judged.verdict == "holds"
+    assert claim_tracking.declines(flat, None, "foam", "c").judged.verdict == "holds"
     rising = {"foam": Summary(pd.DataFrame(), falling.assign(
         condition="c", **{sm.EPISODE_ERROR: falling[sm.EPISODE_ERROR][::-1].to_numpy()}))}
-    assert checks.declines(rising, None, "foam", "c").judged.verdict == "contradicted"
+    assert claim_tracking.declines(rising, None, "foam", "c").judged.verdict == "contradicted"
 
 
 def _path_steps(seed: int, jitter_mm: float, lead_in: int) -> pd.DataFrame:
@@ -155,21 +155,21 @@ def test_recovery_after_contact(synthetic):
     steps = collision.steps.copy()
     steps.loc[(steps.t_s > 200) & (steps.t_s <= 220), "error_mm"] = 2.0  # no recovery
     stuck = {"collision": Summary(steps, collision.episodes, collision.meta)}
-    assert checks.recovers(stuck, rows, 1, 20.0).judged.verdict == "contradicted"
+    assert claim_tracking.recovers(stuck, rows, 1, 20.0).judged.verdict == "contradicted"
     short = {"collision": Summary(steps[steps.t_s < 210], collision.episodes, collision.meta)}
-    assert checks.recovers(short, rows, 1, 20.0).detail.startswith("not checked")
+    assert claim_tracking.recovers(short, rows, 1, 20.0).detail.startswith("not checked")
 
 
 def test_nitinol_advantage_is_a_ratio_of_ratios(synthetic):
     summaries, rows, _ = synthetic
-    out = checks.larger_advantage(summaries, rows, "circle", "log")
+    out = claim_tracking.larger_advantage(summaries, rows, "circle", "log")
     rep = paper.load_reported()
     nit = np.log(rep["nitinol"]["kmoc"]["circle"] / rep["nitinol"]["madqn"]["circle"])
     nylon = np.log(rep["payload"]["trajectory_30g"]["kmoc"]["circle"]
                    / rep["payload"]["trajectory_30g"]["madqn"]["circle"])
     assert out.judged.effect == pytest.approx(nit - nylon, rel=1e-6)
     levels = {("nitinol", "circle/kmoc"): 0.5}  # KMOC close to MADQN on the tube
-    worse = checks.larger_advantage(synthetic_summaries(levels), rows, "circle", "log")
+    worse = claim_tracking.larger_advantage(synthetic_summaries(levels), rows, "circle", "log")
     assert worse.judged.verdict == "contradicted"
 
 
@@ -193,7 +193,7 @@ def test_significantly_is_judged_against_a_tenth_of_the_worse_arm(synthetic):
     assert row["significant"] == "holds"
     assert row["relative_effect"] == pytest.approx(1 - rep["madqn"]["circle"]
                                                    / rep["kmoc"]["circle"], rel=1e-6)
-    assert table[table["claim"] == "shielding lowers the circle RMS"].iloc[0][
+    assert table[table["claim"] == "shielding dampens the circle overshoot"].iloc[0][
         "significant"] == ""  # the statement does not say "significantly"
     close = synthetic_summaries({("nitinol", "circle/kmoc"): 1.05 * rep["madqn"]["circle"]})
     near = claims_mod.claims(close, rows)

@@ -71,9 +71,6 @@ def test_margins_read_the_claims_per_seed_values_and_the_sign_check():
                      per_seed={k: pd.Series(v) for k, v in arms.items()})
 
     assert claim_margins.margin(claim(margin=[0.1, 0.3]), pd.DataFrame()) == pytest.approx(0.2)
-    # 5 seeds: the midpoint between 2/5 (fails) and 3/5 (holds) is 1/2
-    two_of_five = claim(madqn=[1, 1, 1, 0, 0], dqn=[0, 0, 0, 0, 1])
-    assert claim_margins.margin(two_of_five, pd.DataFrame()) == pytest.approx(0.1)
     band = claim(value=[60.0, 70.0], band_low=[52.0], band_high=[81.0])
     assert claim_margins.margin(band, pd.DataFrame()) == pytest.approx(65 - 52)
     assert claim_margins.margin(claim(deterministic=[0.78]), pd.DataFrame()) == 0.78

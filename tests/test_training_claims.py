@@ -70,3 +70,57 @@ def test_arrival_is_most_of_the_last_ten_episodes(ends, want):
     term = np.zeros(100, bool)
     term[100 - ends:] = True
     assert arrived_per_seed(episodes(np.zeros(100), terminated=term)).iloc[0] == want
+
+
+def _hw(madqn_tail_mm, dqn_tail_mm, n_episodes: int = 100):
+    """hw_train episodes of 5 seeds: each seed's episode error constant at its value."""
+    from pipeline.results.stage_frames import Summary
+
+    rows = []
+    for controller, tails in (("madqn", madqn_tail_mm), ("dqn", dqn_tail_mm)):
+        for seed, tail in enumerate(tails):
+            rows += [{"seed": seed, "episode": e, "condition": controller,
+                      "episode_error_mm": float(tail), "terminated": tail < 0.35,
+                      "steps": 50} for e in range(n_episodes)]
+    return {"hw_train": Summary(pd.DataFrame(), pd.DataFrame(rows))}
+
+
+def test_convergence_margin_decides_at_five_seeds():
+    from pipeline.results import claim_training
+
+    good = _hw([0.20, 0.22, 0.25, 0.21, 0.24], [0.60, 0.70, 0.55, 0.80, 0.65])
+    out = claim_training.convergence(good, None, "hw_train")
+    assert out.judged.verdict == "holds" and out.judged.n == 5
+    bad = _hw([0.60, 0.70, 0.55, 0.80, 0.65], [0.60, 0.70, 0.55, 0.80, 0.65])
+    assert claim_training.convergence(bad, None, "hw_train").judged.verdict == "contradicted"
+    arrive = claim_training.convergence(good, None, "hw_train", by="arrival")
+    assert arrive.judged.effect == pytest.approx(0.5)
+
+
+def test_faster_counts_a_seed_that_never_converges_at_the_episodes_run():
+    from pipeline.results import claim_training
+
+    out = claim_training.faster(_hw([0.2] * 5, [0.6] * 5), None, "hw_train")
+    assert out.judged.effect == pytest.approx(101 - 10)  # converged at episode 10 (window)
+
+
+def test_return_sd_is_judged_across_seeds_by_the_jackknife():
+    from pipeline.results import claim_training
+    from pipeline.results.stage_frames import Summary
+
+    rng = np.random.default_rng(0)
+    rows = []
+    for seed in range(5):
+        for e in range(30):
+            rows.append({"seed": seed, "episode": e, "condition": "dqn",
+                         "reward_pitch": rng.normal(0, 5), "reward_yaw": rng.normal(0, 5)})
+            rows.append({"seed": seed, "episode": e, "condition": "madqn",
+                         "reward_pitch": rng.normal(0, 1), "reward_yaw": rng.normal(0, 1)})
+    frame = pd.DataFrame(rows)
+    out = claim_training.return_sd({"sim_train": Summary(pd.DataFrame(), frame)}, None,
+                                   "sim_train")
+    assert out.judged.verdict == "holds" and len(out.per_seed["margin"]) == 5
+    swapped = frame.assign(condition=frame["condition"].map({"dqn": "madqn", "madqn": "dqn"}))
+    back = claim_training.return_sd({"sim_train": Summary(pd.DataFrame(), swapped)}, None,
+                                    "sim_train")
+    assert back.judged.verdict == "contradicted"

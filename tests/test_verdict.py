@@ -79,13 +79,3 @@ def test_paired_margin_matches_seeds_and_takes_thresholds():
     b = pd.Series([3.5, 1.5], index=[2, 0])
     assert sorted(paired_margin(a, b)) == [0.5, 0.5]
     assert list(paired_margin(a, 4.0)) == [3.0, 2.0, 1.0]
-
-
-def test_clopper_pearson_and_majorities():
-    from pipeline.results.verdict import clopper_pearson, judge_majorities
-
-    lo, hi = clopper_pearson(3, 3)
-    assert hi == 1.0 and lo == pytest.approx(0.025 ** (1 / 3))  # 3 of 3: (a/2)^(1/n)
-    assert judge_majorities(3, 3, 0, 3).verdict == "inconclusive"  # 3 seeds cannot say
-    assert judge_majorities(10, 10, 0, 10).verdict == "holds"
-    assert judge_majorities(0, 10, 0, 10).verdict == "contradicted"

@@ -17,25 +17,21 @@ from typing import Any, NamedTuple
 import pandas as pd
 import yaml
 
-from pipeline.results.claim_checks import (
-    CHECKS,
-    Outcome,
-    factor_two,
-    majority_holds,
-    significance,
-)
+from pipeline.results.claim_checks import CHECKS, Outcome, factor_two, significance
 from pipeline.results.paper import DATA_DIR, load_deviations
 from pipeline.results.stage_frames import Summary
 from pipeline.results.verdict import NO_VERDICT, ClaimVerdict
 
 __all__ = ["CLAIMS_PATH", "CLAIM_COLUMNS", "Claim", "claim_records", "claims", "claims_frame",
-           "load_statements", "majority_holds"]
+           "load_statements"]
 
 CLAIMS_PATH = DATA_DIR / "claims.yaml"
 CLAIM_COLUMNS = ["id", "claim", "passed", "detail", "verdict", "effect", "margin_low",
                  "margin_high", "n_seeds", "counted", "significant", "relative_effect",
-                 "rule", "section", "figure", "stage", "quote", "deviation"]
-RULES = ("margin", "majorities", "within", "exact", "summary")
+                 "rule", "section", "figure", "stage", "quote", "deviation", "kmoc",
+                 "reading_of"]
+RULES = ("margin", "within", "exact", "summary")
+KMOC_READINGS = ("2d", "feedforward", "open")  # claims.yaml ``kmoc`` (readings item 16)
 
 
 class Claim(NamedTuple):
@@ -87,6 +83,8 @@ def _validate(entry: Mapping[str, Any], where: str) -> None:
         raise ValueError(f"{where}: rule {entry['rule']!r} is not one of {RULES}")
     if entry["check"] not in CHECKS and entry["check"] != "factor_two":
         raise ValueError(f"{where}: check {entry['check']!r} is not one of {sorted(CHECKS)}")
+    if entry.get("kmoc", KMOC_READINGS[0]) not in KMOC_READINGS:
+        raise ValueError(f"{where}: kmoc {entry['kmoc']!r} is not one of {KMOC_READINGS}")
 
 
 @lru_cache(maxsize=4)
@@ -101,9 +99,12 @@ def _load(path: str) -> tuple[Statement, ...]:
             item = {k: (f"{v:g}" if isinstance(v, float) else v) for k, v in item.items()}
             rows = [(entry, entry.get("counted", "claim"))]
             rows += [(r, "sensitivity") for r in entry.get("readings") or []]
+            primary = _fill(entry["claim"], item)
             for spec, counted in rows:
                 _validate(spec, f"{entry.get('id', '?')} reading")
-                fields = {**shared, "measure": spec.get("measure", ""), "rule": spec["rule"]}
+                fields = {**shared, "measure": spec.get("measure", ""), "rule": spec["rule"],
+                          "kmoc": spec.get("kmoc", ""),
+                          "reading_of": primary if counted == "sensitivity" else ""}
                 out.append(Statement(_fill(spec["claim"], item), spec["check"],
                                      _fill(dict(spec.get("args") or {}), item), counted,
                                      fields))
@@ -165,7 +166,9 @@ def claims_frame(found: list[Claim], deviations: list[dict] | None = None) -> pd
                           "counted": c.counted, **significant(c), "rule": source(c, "rule"),
                           "section": source(c, "section"), "figure": source(c, "figure"),
                           "stage": source(c, "stage"), "quote": source(c, "quote"),
-                          "deviation": claim_deviation(c.claim, deviations)} for c in found],
+                          "deviation": claim_deviation(c.claim, deviations),
+                          "kmoc": source(c, "kmoc"), "reading_of": source(c, "reading_of")}
+                         for c in found],
                         columns=CLAIM_COLUMNS)
 
 

@@ -8,10 +8,6 @@ rule of claims.yaml:
 
 * ``margin`` (A beats B, A below a threshold): the mean per-seed margin, in the claim's
   units;
-* ``majorities`` (MADQN converges, the single agent does not): ``min(f_madqn - m,
-  m - f_dqn)`` in fractions of seeds, ``f`` the fraction of seeds and ``m = (2 ceil(S/2)
-  - 1) / 2S`` the midpoint between the largest failing and the smallest passing fraction
-  for S seeds;
 * ``within`` (a number in a band): ``min(mean - lo, hi - mean)``;
 * ``exact``: the deterministic margin itself;
 * the factor-of-two summary: ``log2 F - max abs(log2 ratio)`` over the rows checked,
@@ -54,10 +50,6 @@ def margin(claim: Claim, rows: pd.DataFrame) -> float:
     arms = {k: np.asarray(v, dtype=float) for k, v in (claim.per_seed or {}).items()}
     if "margin" in arms:
         return float(np.nanmean(arms["margin"])) if arms["margin"].size else NAN
-    if {"madqn", "dqn"} <= set(arms):
-        n = int(arms["madqn"].size)
-        mid = (2 * math.ceil(n / 2) - 1) / (2 * n)
-        return min(float(arms["madqn"].mean()) - mid, mid - float(arms["dqn"].mean()))
     if "value" in arms:
         mean = float(np.nanmean(arms["value"]))
         return min(mean - arms["band_low"][0], arms["band_high"][0] - mean)

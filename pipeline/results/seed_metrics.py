@@ -222,3 +222,99 @@ def tip_jerk_rms_per_seed(steps: pd.DataFrame) -> pd.Series:
         second = np.diff(tip, n=2, axis=0)
         out[seed] = float(np.sqrt(np.mean(np.sum(second**2, axis=1)))) if len(second) else np.nan
     return pd.Series(out, dtype=float)
+
+
+# -- convergence by a per-seed margin (readings item 17)
+def final_rolling_error_per_seed(episodes: pd.DataFrame) -> pd.Series:
+    """The full 10-episode rolling mean of the episode error at a seed's last episode, mm
+    (NaN under 10 episodes): under a band exactly when the seed converged (item 13)."""
+    out = {}
+    for seed, group in episodes.sort_values("episode").groupby("seed"):
+        err = group[EPISODE_ERROR].to_numpy(dtype=float)
+        out[seed] = float(err[-ROLLING_EPISODES:].mean()) if err.size >= ROLLING_EPISODES \
+            else np.nan
+    return pd.Series(out, dtype=float)
+
+
+def arrival_fraction_per_seed(episodes: pd.DataFrame, last: int = ROLLING_EPISODES) -> pd.Series:
+    """The fraction of a seed's last ``last`` episodes that ended by arrival."""
+    tail = episodes.sort_values("episode").groupby("seed").tail(last)
+    return tail.groupby("seed")["terminated"].mean().astype(float)
+
+
+def censored_convergence_episode_per_seed(episodes: pd.DataFrame,
+                                          below_mm: float = SUCCESS_BELOW_MM) -> pd.Series:
+    """:func:`converged_episode_per_seed`, a seed that never converges counted at its
+    episodes run + 1 (a lower bound on its convergence episode)."""
+    first = converged_episode_per_seed(episodes, below_mm)
+    runs = episodes.groupby("seed")["episode"].max() + 2.0  # 0-based last episode, + 1
+    return first.fillna(runs[first.index])
+
+
+# -- the success rate of Fig. 8(a) (readings item 18)
+SUCCESS_WINDOW = 5  # episodes per point of fig08's success-rate curve
+
+
+def success_rise_per_seed(episodes: pd.DataFrame,
+                          threshold_mm: float = SUCCESS_BELOW_MM) -> pd.Series:
+    """Fraction of episodes whose episode error is under ``threshold_mm`` over the second
+    half of a seed's episodes minus over the first half (NaN under 2 episodes)."""
+    out = {}
+    for seed, group in episodes.sort_values("episode").groupby("seed"):
+        ok = (group[EPISODE_ERROR].to_numpy(dtype=float) < threshold_mm).astype(float)
+        half = ok.size // 2
+        out[seed] = float(ok[ok.size - half:].mean() - ok[:half].mean()) if half else np.nan
+    return pd.Series(out, dtype=float)
+
+
+def success_rate_curve(episodes: pd.DataFrame, threshold_mm: float = SUCCESS_BELOW_MM,
+                       window: int = SUCCESS_WINDOW) -> pd.DataFrame:
+    """Per seed and episode, the success rate over the last ``window`` episodes and the
+    online steps so far: columns ``seed, episode, online_steps, success_rate``."""
+    ordered = episodes.sort_values(["seed", "episode"])
+    ok = (ordered[EPISODE_ERROR] < threshold_mm).astype(float)
+    rate = ok.groupby(ordered["seed"]).transform(
+        lambda s: s.rolling(window, min_periods=1).mean())
+    steps = ordered.groupby("seed")["steps"].cumsum()
+    return ordered[["seed", "episode"]].assign(online_steps=steps.to_numpy(dtype=float),
+                                               success_rate=rate.to_numpy())
+
+
+# -- the shield's babbling (readings item 18)
+def reversals_per_step_per_seed(steps: pd.DataFrame, first_steps: int) -> pd.Series:
+    """Sign reversals of the applied cable steps (``a_t a_(t-1) < 0``) on both cables
+    over a run's first ``first_steps`` steps, per step pair and cable (0 to 1), per seed."""
+    out = {}
+    cols = ["action_pitch_mm", "action_yaw_mm"]
+    for seed, group in steps.sort_values("step").groupby("seed"):
+        a = group[cols].to_numpy(dtype=float)[:first_steps]
+        pairs = a[1:] * a[:-1]
+        out[seed] = float(np.mean(pairs < 0)) if pairs.size else np.nan
+    return pd.Series(out, dtype=float)
+
+
+# -- the across-seed spread of Fig. 4 (readings item 19)
+def returns_by_seed(episodes: pd.DataFrame, reward: str | list[str]) -> pd.DataFrame:
+    """Episode x seed table of a return: ``reward`` one column or the sum of several."""
+    cols = [reward] if isinstance(reward, str) else list(reward)
+    ret = episodes[cols].sum(axis=1)
+    return episodes.assign(_ret=ret).pivot_table(index="episode", columns="seed",
+                                                 values="_ret")
+
+
+def mean_across_seed_sd(table: pd.DataFrame) -> float:
+    """Across-seed standard deviation (ddof 1) of each episode's return, averaged over
+    the episodes (NaN under 2 seeds)."""
+    return float(table.std(axis=1, ddof=1).mean()) if table.shape[1] >= 2 else np.nan
+
+
+def jackknife_per_seed(stat, seeds: list) -> pd.Series:
+    """Jackknife pseudo-values ``n m - (n - 1) m_(-s)`` of a statistic ``stat(seeds)``
+    over seeds: per-seed values whose mean and t-interval judge a statistic that only
+    exists across seeds (NaN under 3 seeds)."""
+    n = len(seeds)
+    if n < 3:
+        return pd.Series({s: np.nan for s in seeds}, dtype=float)
+    whole = stat(seeds)
+    return pd.Series({s: n * whole - (n - 1) * stat([t for t in seeds if t != s])
+                      for s in seeds}, dtype=float)

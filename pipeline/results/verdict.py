@@ -116,32 +116,6 @@ def paired_margin(better, worse):
     return joined["b"] - joined["a"]
 
 
-def clopper_pearson(k: int, n: int, level: float = LEVEL) -> tuple[float, float]:
-    """Exact binomial interval of a fraction ``k / n``."""
-    if n < 1:
-        return math.nan, math.nan
-    a = (1 - level) / 2
-    lo = 0.0 if k == 0 else float(stats.beta.ppf(a, k, n - k + 1))
-    hi = 1.0 if k == n else float(stats.beta.ppf(1 - a, k + 1, n - k))
-    return lo, hi
-
-
-def judge_majorities(k_yes: int, n_yes: int, k_no: int, n_no: int) -> ClaimVerdict:
-    """"A converges, B does not": A's fraction above 1/2 and B's below, each by its
-    Clopper-Pearson interval; either the wrong side of 1/2 contradicts."""
-    if min(n_yes, n_no) < 2:
-        return ClaimVerdict(NO_VERDICT, n=min(n_yes, n_no))
-    a_lo, a_hi = clopper_pearson(k_yes, n_yes)
-    b_lo, b_hi = clopper_pearson(k_no, n_no)
-    if a_lo > 0.5 and b_hi < 0.5:
-        verdict = "holds"
-    elif a_hi < 0.5 or b_lo > 0.5:
-        verdict = "contradicted"
-    else:
-        verdict = "inconclusive"
-    return ClaimVerdict(verdict, k_yes / n_yes - k_no / n_no, a_lo, a_hi, min(n_yes, n_no))
-
-
 def judge_within(values: np.ndarray, low: float, high: float) -> ClaimVerdict:
     """A number that must lie in the band ``[low, high]`` (readings item 15, rule
     ``within``): its per-seed t-interval inside the band holds, wholly outside contradicts,

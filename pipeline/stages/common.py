@@ -297,15 +297,19 @@ def make_controller(agent: DictConfig, n_seeds: int, seeds: list[int],
     return build(kind, n_seeds=n_seeds, seed=seeds, **params)
 
 
+KMOC_READINGS = {"kmoc": {}, "kmoc_2d": {"model": "2d"}, "kmoc_ff": {"model": "feedforward"},
+                 "kmoc_open": {"kind": "kmoc_open"}}  # label -> change to cfg.baseline_kmoc
+
+
 def kmoc_baselines(cfg: DictConfig, n_seeds: int, seeds: list[int],
                    geometry: dict | None = None) -> list[tuple[str, Controller]]:
-    """KMOC in both readings (docs/readings.md item 9), from ``cfg.baseline_kmoc``:
-    ``[("kmoc", closed loop on the measured tip), ("kmoc_open", the CC inverse)]``."""
-    out = []
-    for kind in ("kmoc", "kmoc_open"):
-        node = OmegaConf.merge(cfg.baseline_kmoc, {"kind": kind})
-        out.append((kind, make_controller(node, n_seeds, seeds, geometry)))
-    return out
+    """KMOC in every reading (docs/readings.md items 9, 14 and 16), from
+    ``cfg.baseline_kmoc``: ``[("kmoc", its configured step, the 3-D one by default),
+    ("kmoc_2d", the 2-D loop), ("kmoc_ff", feed-forward), ("kmoc_open", the CC inverse)]``.
+    KMOC does not learn: each reading is its own condition, the learners' runs unchanged."""
+    return [(label, make_controller(OmegaConf.merge(cfg.baseline_kmoc, change), n_seeds,
+                                    seeds, geometry))
+            for label, change in KMOC_READINGS.items()]
 
 
 def termination(cfg: DictConfig) -> str:
