@@ -220,3 +220,15 @@ def test_rederived_from_the_per_seed_file_equals_the_pipeline(baseline, tmp_path
     assert list(claims2["verdict"]) == list(direct["verdict"])
     assert list(claims2["significant"]) == list(direct["significant"].fillna(""))
     assert [str(p) for p in claims2["passed"]] == [str(p) for p in direct["passed"]]
+
+
+def test_reading_counts_judge_each_kmoc_statement_under_each_reading():
+    claims = pd.DataFrame({
+        "claim": ["a", "b", "b (2d)", "b (open)", "c"],
+        "counted": ["claim", "claim", "sensitivity", "sensitivity", "claim"],
+        "verdict": ["holds", "holds", "contradicted", "inconclusive", "-"],
+        "kmoc": ["", "", "2d", "open", ""], "reading_of": ["", "", "b", "b", ""]})
+    lines = tables.reading_counts(claims)
+    assert lines[0].endswith("2 hold, 0 inconclusive, 0 contradicted (of 3)")
+    assert lines[1] == "Under KMOC's the 2-D loop: 1 hold, 0 inconclusive, 1 contradicted (of 3)"
+    assert lines[2].endswith("1 hold, 1 inconclusive, 0 contradicted (of 3)")

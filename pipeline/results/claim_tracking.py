@@ -142,7 +142,8 @@ def larger_advantage(summaries: Summaries, rows, shape: str, scale: str,
                       else paired_margin(m, k))
     unit = "log KMOC/MADQN" if scale == "log" else "KMOC - MADQN, mm"
     return margin_outcome(f"advantage ({unit}): nitinol {adv['nitinol'].mean():.3g}, nylon "
-                          f"{adv['payload'].mean():.3g}", paired_margin(adv["payload"], adv["nitinol"]))
+                          f"{adv['payload'].mean():.3g}",
+                          paired_margin(adv["payload"], adv["nitinol"]))
 
 
 # ---------------------------------------------------------------- collision

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import fnmatch
 import logging
+import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +40,7 @@ from pipeline.results.seed_metrics import (
     window_max_per_seed,
 )
 from pipeline.results.stage_frames import Summary
-from pipeline.results.verdict import judge_ratio
+from pipeline.results.verdict import NO_VERDICT, RatioVerdict, judge_ratio
 
 log = logging.getLogger(__name__)
 
@@ -52,6 +53,10 @@ ROW_COLUMNS = ["experiment", "condition", "metric", "reported", "reproduced", "c
                "ci_high", "n_seeds", "ratio", "ratio_low", "ratio_high", "verdict",
                "reported_in_pi", "deviation"]
 
+# rows that keep their ratio but take no verdict (docs/readings.md item 17): a maximum
+# whose duration is assumed, minutes of control steps against the robot's wall clock
+NO_VERDICT_ROWS = {("trajectory", "max"): "duration assumed",
+                   ("hw_train", "control_time_min"): "not comparable"}
 
 
 # ---------------------------------------------------------------- inputs
@@ -247,6 +252,8 @@ def rows_from_per_seed(per_seed: pd.DataFrame,
         mean = float(values.mean())
         low, high = bootstrap_ci(values)
         judged = judge_ratio(values, reported)
+        if (experiment, metric) in NO_VERDICT_ROWS:
+            judged = RatioVerdict(NO_VERDICT, math.nan, math.nan, None)
         rows.append({"experiment": experiment, "condition": condition, "metric": metric,
                      "reported": reported, "reproduced": mean, "ci_low": low, "ci_high": high,
                      "n_seeds": int(values.size),

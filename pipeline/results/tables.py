@@ -90,6 +90,35 @@ def claims_display(claims: pd.DataFrame) -> pd.DataFrame:
         "detail": claims["detail"], "deviation": claims["deviation"]})
 
 
+SAID = {"holds": "hold", "inconclusive": "inconclusive", "contradicted": "contradicted"}
+KMOC_NAMES = {"2d": "the 2-D loop", "feedforward": "feed-forward", "open": "the open loop"}
+
+
+def count_line(verdicts: pd.Series) -> str:
+    """``a hold, b inconclusive, c contradicted (of n)`` of counted verdicts."""
+    by = verdicts.value_counts()
+    return (", ".join(f"{by.get(v, 0)} {SAID[v]}" for v in CLAIM_VERDICTS)
+            + f" (of {len(verdicts)})")
+
+
+def reading_counts(claims: pd.DataFrame) -> list[str]:
+    """The headline under KMOC's primary reading, then one line per other reading
+    (docs/readings.md item 16): each counted KMOC-dependent row judged by that reading's
+    sensitivity row instead."""
+    counted = claims[claims["counted"] == "claim"]
+    lines = [f"Under KMOC's 3-D step (primary): {count_line(counted['verdict'])}"]
+    if "kmoc" not in claims:
+        return lines
+    for reading, name in KMOC_NAMES.items():
+        rows = claims[claims["kmoc"] == reading]
+        if rows.empty:
+            continue
+        instead = dict(zip(rows["reading_of"], rows["verdict"], strict=True))
+        verdicts = counted["claim"].map(instead).fillna(counted["verdict"])
+        lines.append(f"Under KMOC's {name}: {count_line(verdicts)}")
+    return lines
+
+
 def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                  per_seed: pd.DataFrame | None = None) -> list[Path]:
     """Write ``results.csv``, ``claims.csv`` (machine readable, for
@@ -110,16 +139,15 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
     deviations = rows[rows["deviation"] != ""]
     passed = int(claims["passed"].sum())
     counted = claims[claims["counted"] == "claim"]
-    by_verdict = counted["verdict"].value_counts()
     n_seeds = int(counted["n_seeds"].max()) if len(counted) else 0
-    said = {"holds": "hold", "inconclusive": "inconclusive", "contradicted": "contradicted"}
-    headline = ("## The paper's statements: "
-                + ", ".join(f"{by_verdict.get(v, 0)} {said[v]}" for v in CLAIM_VERDICTS)
-                + f" (of {len(counted)})")
+    headline = "## The paper's statements: " + count_line(counted["verdict"])
+    on_seeds = int(((counted["verdict"] != "-") & (counted["n_seeds"] >= 2)).sum())
+    exact = int(((counted["verdict"] != "-") & (counted["n_seeds"] < 2)).sum())
     claim_line = (f"Each statement of data/paper/claims.yaml once, judged over seeds "
-                  f"({int((counted['verdict'] != '-').sum())} of the {len(counted)} rest on a "
-                  f"95 % interval over up to {n_seeds} seeds; the rules are docs/readings.md "
-                  f"items 12, 13 and 15; an interval that straddles its threshold is "
+                  f"({on_seeds} of the {len(counted)} rest on a 95 % interval over up to "
+                  f"{n_seeds} seeds, {exact} on a deterministic comparison; the rules are "
+                  f"docs/readings.md items 12, 13, 15 and 16-19; an interval that straddles "
+                  f"its threshold is "
                   f"inconclusive). Beside them, not counted: "
                   f"{int((claims['counted'] == 'sensitivity').sum())} second readings "
                   f"(sensitivity) and {int((claims['counted'] == 'summary').sum())} summary "
@@ -127,7 +155,8 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
     counts = rows["verdict"].value_counts()
     judged = ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS)
     md_parts = ["# Results: the paper's statements and numbers, reproduced", "",
-                headline, "", claim_line, "", markdown_table(claims_display(claims)), "",
+                headline, "", *[f"- {line}" for line in reading_counts(claims)], "",
+                claim_line, "", markdown_table(claims_display(claims)), "",
                 "## Reported numbers", "",
                 "Seed means with 95 % percentile bootstrap CIs over seeds; "
                 "ratio = reproduced / reported. The verdict judges the 95 % t-interval of "
