@@ -199,3 +199,46 @@ def test_significantly_is_judged_against_a_tenth_of_the_worse_arm(synthetic):
     near = claims_mod.claims(close, rows)
     near = near[near["claim"] == "MADQN beats KMOC: nitinol circle"].iloc[0]
     assert near["verdict"] == "holds" and near["significant"] == "contradicted"
+
+
+def test_every_kmoc_statement_has_a_row_per_reading():
+    statements = claims_mod.load_statements()
+    kmoc_ids = {s.fields["id"] for s in statements if s.fields["kmoc"]}
+    assert kmoc_ids == {"payload_kmoc", "nitinol_kmoc", "nitinol_larger", "foam_line_kmoc"}
+    for s in statements:
+        if s.counted == "claim" and s.fields["id"] in kmoc_ids:
+            readings = {r.fields["kmoc"] for r in statements if r.fields["reading_of"] == s.claim}
+            assert set(claims_mod.KMOC_READINGS) <= readings, s.claim
+
+
+def test_success_rise_and_reversals_per_seed():
+    eps = pd.DataFrame({"seed": 0, "episode": range(4), sm.EPISODE_ERROR: [0.5, 0.3, 0.2, 0.1]})
+    assert sm.success_rise_per_seed(eps, 0.35)[0] == pytest.approx(0.5)  # 1/2 then 2/2
+    steps = pd.DataFrame({"seed": 0, "step": range(5),
+                          "action_pitch_mm": [0.1, -0.1, 0.1, 0.1, 0.1],
+                          "action_yaw_mm": [0.1, 0.1, 0.1, 0.1, 0.0]})
+    # pitch reverses twice in 4 pairs, yaw never (a zero is no reversal): 2 of 8
+    assert sm.reversals_per_step_per_seed(steps, 5)[0] == pytest.approx(0.25)
+    assert sm.reversals_per_step_per_seed(steps, 2)[0] == pytest.approx(0.5)
+
+
+def test_submillimetre_takes_each_seeds_largest_condition(synthetic):
+    summaries, rows, _ = synthetic
+    out = claim_tracking.submillimetre(summaries, rows, 1.0)
+    found = {}
+    for stage in claim_tracking.SHIELDED_STAGES:
+        eps = summaries[stage].episodes
+        shielded = eps[(eps["controller"] == "madqn") & eps["shield"].astype(bool)]
+        for c in shielded["condition"].unique():
+            metric = ("track_rms" if len(sm.track(sm.select(summaries[stage].steps, c)))
+                      else "point_rms")
+            found[(stage, c)] = claim_tracking.per_seed(summaries, stage, metric, c)
+    largest = pd.DataFrame(found).max(axis=1)
+    assert out.per_seed["margin"].sort_index().to_numpy() == pytest.approx(
+        (1.0 - largest).sort_index().to_numpy())
+
+
+def test_jackknife_recovers_a_mean():
+    values = {0: 1.0, 1: 2.0, 2: 6.0}
+    pseudo = sm.jackknife_per_seed(lambda seeds: np.mean([values[s] for s in seeds]), [0, 1, 2])
+    assert pseudo.to_numpy() == pytest.approx([1.0, 2.0, 6.0])  # a mean's pseudo-values

@@ -252,9 +252,6 @@ def censored_convergence_episode_per_seed(episodes: pd.DataFrame,
 
 
 # -- the success rate of Fig. 8(a) (readings item 18)
-SUCCESS_WINDOW = 5  # episodes per point of fig08's success-rate curve
-
-
 def success_rise_per_seed(episodes: pd.DataFrame,
                           threshold_mm: float = SUCCESS_BELOW_MM) -> pd.Series:
     """Fraction of episodes whose episode error is under ``threshold_mm`` over the second
@@ -265,19 +262,6 @@ def success_rise_per_seed(episodes: pd.DataFrame,
         half = ok.size // 2
         out[seed] = float(ok[ok.size - half:].mean() - ok[:half].mean()) if half else np.nan
     return pd.Series(out, dtype=float)
-
-
-def success_rate_curve(episodes: pd.DataFrame, threshold_mm: float = SUCCESS_BELOW_MM,
-                       window: int = SUCCESS_WINDOW) -> pd.DataFrame:
-    """Per seed and episode, the success rate over the last ``window`` episodes and the
-    online steps so far: columns ``seed, episode, online_steps, success_rate``."""
-    ordered = episodes.sort_values(["seed", "episode"])
-    ok = (ordered[EPISODE_ERROR] < threshold_mm).astype(float)
-    rate = ok.groupby(ordered["seed"]).transform(
-        lambda s: s.rolling(window, min_periods=1).mean())
-    steps = ordered.groupby("seed")["steps"].cumsum()
-    return ordered[["seed", "episode"]].assign(online_steps=steps.to_numpy(dtype=float),
-                                               success_rate=rate.to_numpy())
 
 
 # -- the shield's babbling (readings item 18)
