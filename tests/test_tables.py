@@ -179,6 +179,15 @@ def test_every_row_carries_its_verdict_and_the_headline_counts_them(baseline, tm
     assert headline.startswith("## The paper's statements: ")
     assert f"{(counted['verdict'] == 'holds').sum()} hold," in headline
     assert headline.endswith(f"(of {len(counted)})")
+    # then one line per KMOC reading (readings item 16), and the intervals it rests on
+    assert md.splitlines()[4].startswith("- Under KMOC's 3-D step (primary): ")
+    assert sum(line.startswith("- Under KMOC's ") for line in md.splitlines()) == 4
+    exact = int((counted["rule"] == "exact").sum())
+    assert f"{len(counted) - exact} of the {len(counted)} rest on a 95 % interval" in md
+    assert f"{exact} on a deterministic comparison" in md
+    # a maximum of an assumed duration and the control minutes take no verdict (item 17)
+    assert (rows[rows["metric"].isin(["max", "control_time_min"])
+                 & rows["experiment"].isin(["trajectory", "hw_train"])]["verdict"] == "-").all()
 
 
 def test_diff_names_what_moved_between_two_runs(baseline, tmp_path, capsys):
@@ -230,5 +239,5 @@ def test_reading_counts_judge_each_kmoc_statement_under_each_reading():
         "kmoc": ["", "", "2d", "open", ""], "reading_of": ["", "", "b", "b", ""]})
     lines = tables.reading_counts(claims)
     assert lines[0].endswith("2 hold, 0 inconclusive, 0 contradicted (of 3)")
-    assert lines[1] == "Under KMOC's the 2-D loop: 1 hold, 0 inconclusive, 1 contradicted (of 3)"
+    assert lines[1] == "Under KMOC's 2-D loop: 1 hold, 0 inconclusive, 1 contradicted (of 3)"
     assert lines[2].endswith("1 hold, 1 inconclusive, 0 contradicted (of 3)")

@@ -15,6 +15,7 @@ from pipeline.results.claim_outcome import (
     within_outcome,
 )
 from pipeline.results.seed_metrics import (
+    ROLLING_EPISODES,
     STABLE_BAND,
     SUCCESS_BELOW_MM,
     arrival_fraction_per_seed,
@@ -53,7 +54,7 @@ def convergence(summaries: Summaries, rows, stage: str, by: str = "error",
     fn = arrival_fraction_per_seed if by == "arrival" else final_rolling_error_per_seed
     arms = _arms(summaries, stage, fn)
     if arms is None:
-        return missing(stage)
+        return missing(f"{stage}, or {ROLLING_EPISODES} episodes of each arm")
     joined = arms["madqn"].to_frame("m").join(arms["dqn"].to_frame("d"), how="inner")
     if by == "arrival":
         margin = pd.concat([joined["m"] - 0.5, 0.5 - joined["d"]], axis=1).min(axis=1)

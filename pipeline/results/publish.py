@@ -38,7 +38,8 @@ def key_extra(cfg) -> dict:
         if f.exists():
             h.update(f.name.encode() + f.read_bytes())
     code = source_fingerprint(("pipeline/figures", *(f"pipeline/results/{m}.py" for m in (
-        "paper", "claims", "claim_checks", "verdict", "seed_metrics", "tables", "stage_frames",
+        "paper", "claims", "claim_checks", "claim_outcome", "claim_training",
+        "claim_tracking", "verdict", "seed_metrics", "tables", "stage_frames",
         "publish", "provenance", "rederive", "margins"))))
     return {"inputs": h.hexdigest()[:16], "figure_code": code}
 

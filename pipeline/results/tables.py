@@ -91,7 +91,7 @@ def claims_display(claims: pd.DataFrame) -> pd.DataFrame:
 
 
 SAID = {"holds": "hold", "inconclusive": "inconclusive", "contradicted": "contradicted"}
-KMOC_NAMES = {"2d": "the 2-D loop", "feedforward": "feed-forward", "open": "the open loop"}
+KMOC_NAMES = {"2d": "2-D loop", "feedforward": "feed-forward", "open": "open loop"}
 
 
 def count_line(verdicts: pd.Series) -> str:
