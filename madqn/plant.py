@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from madqn.kernels import libm
+
 DT_S = 0.05  # 20 Hz control rate (paper, Fig. 7 caption)
 # cable offset from the axis of the 8 mm robot (assumption, DESIGN 3.1): the guard's
 # default radius and the CC model's (madqn.robot.cc.R_MM)
@@ -129,7 +131,7 @@ class Plant(ABC):
         if self.per_motor:
             q = np.clip(np.asarray(q_mm, dtype=float), -self.q_limit_mm, self.q_limit_mm)
             return q, bool(np.any(q != q_mm))
-        norm = float(np.hypot(q_mm[0], q_mm[1]))
+        norm = float(libm.hypot(q_mm[0], q_mm[1]))
         if norm <= self.q_limit_mm:
             return np.asarray(q_mm, dtype=float), False
         return np.asarray(q_mm, dtype=float) * (self.q_limit_mm / norm), True

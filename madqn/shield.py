@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from madqn.kernels import libm
 from madqn.task import ACTIONS_MM, HOLD
 
 DISTANCES = ("euclidean", "own_axis")
@@ -54,7 +55,7 @@ def boundary_mm(delta_mm: np.ndarray, cfg: ShieldConfig,
     d = np.asarray(delta_mm, dtype=float)
     a_max = float(np.max(np.abs(actions_mm)))
     if cfg.distance == "euclidean":
-        dist = np.repeat(np.hypot(d[..., 0], d[..., 1])[..., None], d.shape[-1], axis=-1)
+        dist = np.repeat(libm.hypot(d[..., 0], d[..., 1])[..., None], d.shape[-1], axis=-1)
     else:
         dist = np.abs(d)
     if not cfg.enabled:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from madqn.kernels import libm
 from madqn.plant import Observation, Plant
 from madqn.shield import ShieldConfig, safe_actions
 from madqn.task import action_mm, agent_rewards
@@ -56,7 +57,7 @@ def control_step(plants: Sequence[Plant], obs: list[Observation], target_mm: np.
         obs[s] = plants[s].step(action[s])
     next_delta = target_mm - measured_tips(obs)
     return StepOutcome(chosen, action, boundary, next_delta,
-                       np.hypot(next_delta[:, 0], next_delta[:, 1]),
+                       libm.hypot(next_delta[:, 0], next_delta[:, 1]),
                        agent_rewards(delta_mm, next_delta))
 
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from madqn.kernels import libm
 from madqn.plant import DT_S
 
 ACTIONS_MM = np.array([-0.2, -0.1, 0.1, 0.2])  # per agent per step (paper, Section II-B)
@@ -168,7 +169,7 @@ def circle(center_mm=(8.0, 8.0), radius_mm: float = 5.0, period_s: float = 40.0,
     t = np.arange(_n_steps(period_s * loops, dt_s)) * dt_s
     ang = 2 * np.pi * t / period_s
     c = np.asarray(center_mm, dtype=float)
-    return c + radius_mm * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    return c + radius_mm * np.stack([libm.cos(ang), libm.sin(ang)], axis=-1)
 
 
 def square(center_mm=(8.0, 8.0), side_mm: float = 8.0, period_s: float = 40.0,
@@ -187,7 +188,7 @@ def infinity(center_mm=(8.0, 8.0), width_mm: float = 10.0, height_mm: float = 5.
     """Lemniscate of Gerono: ``x = w/2 sin(s)``, ``y = h/2 sin(2 s)``."""
     t = np.arange(_n_steps(period_s * loops, dt_s)) * dt_s
     s = 2 * np.pi * t / period_s
-    xy = np.stack([width_mm / 2 * np.sin(s), height_mm / 2 * np.sin(2 * s)], axis=-1)
+    xy = np.stack([width_mm / 2 * libm.sin(s), height_mm / 2 * libm.sin(2 * s)], axis=-1)
     return np.asarray(center_mm, dtype=float) + xy
 
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from madqn.agents.base import Controller, seed_list
+from madqn.kernels.small import solve2
 from madqn.robot import cc
 from madqn.task import ACTIONS_MM
 
@@ -46,14 +47,26 @@ def bounded_dls(jac: np.ndarray, target: np.ndarray, lambda_: float, bound: floa
     """Solve ``min |J x - t|^2 + lambda |x|^2`` s.t. ``|x_i| <= bound``, batched.
 
     jac: ``(S, m, 2)``; target: ``(S, m)`` (m task rows, 2 or 3); returns ``(S, 2)``.
+    Every sum runs over the task rows in order and the 2x2 solve is Cramer's rule, all in
+    elementwise IEEE arithmetic (``einsum`` and LAPACK pick their kernels by CPU).
     """
-    h = np.einsum("sji,sjk->sik", jac, jac) + lambda_ * np.eye(2)  # Hessian / 2
-    g = np.einsum("sji,sj->si", jac, target)  # J^T t
+    j0, j1, t = jac[..., 0], jac[..., 1], target  # (S, m) columns of J
+    h00, h01, h11 = j0[:, 0] * j0[:, 0], j0[:, 0] * j1[:, 0], j1[:, 0] * j1[:, 0]
+    g0, g1 = j0[:, 0] * t[:, 0], j1[:, 0] * t[:, 0]  # J^T t
+    for r in range(1, jac.shape[1]):
+        h00, h01, h11 = h00 + j0[:, r] * j0[:, r], h01 + j0[:, r] * j1[:, r], \
+            h11 + j1[:, r] * j1[:, r]
+        g0, g1 = g0 + j0[:, r] * t[:, r], g1 + j1[:, r] * t[:, r]
+    h00, h11 = h00 + lambda_, h11 + lambda_  # Hessian / 2
+    h = np.stack([np.stack([h00, h01], -1), np.stack([h01, h11], -1)], -2)  # (S, 2, 2)
+    g = np.stack([g0, g1], -1)
 
-    def cost(x):
-        return np.einsum("si,sij,sj->s", x, h, x) - 2.0 * np.einsum("si,si->s", g, x)
+    def cost(x):  # x^T h x - 2 g^T x, term by term
+        return (x[:, 0] * (h00 * x[:, 0] + h01 * x[:, 1])
+                + x[:, 1] * (h01 * x[:, 0] + h11 * x[:, 1])) - 2.0 * (g0 * x[:, 0]
+                                                                     + g1 * x[:, 1])
 
-    cands = [np.linalg.solve(h, g[..., None])[..., 0]]
+    cands = [np.stack(solve2(h00, h01, h01, h11, g0, g1), -1)]
     for i in (0, 1):
         j = 1 - i
         for b in (-bound, bound):

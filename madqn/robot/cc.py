@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from madqn.kernels import libm
 from madqn.plant import DT_S, NOMINAL_R_MM, Plant, PlantState
 
 L_MM = 30.0  # segment length (paper, Section II-A)
@@ -23,10 +24,11 @@ def _h_and_dh(theta: np.ndarray, length_mm: float) -> tuple[np.ndarray, np.ndarr
     """Return ``h(theta)`` and ``h'(theta) / theta`` with a series near straight."""
     small = theta < _SERIES_BELOW
     t = np.where(small, 1.0, theta)  # placeholder avoids 0/0 in the masked branch
-    h = length_mm * (1.0 - np.cos(t)) / t**2
-    dh_over_t = length_mm * (t * np.sin(t) - 2.0 * (1.0 - np.cos(t))) / t**4
-    t2 = theta**2
-    h_s = length_mm * (0.5 - t2 / 24.0 + t2**2 / 720.0)
+    ct, st, tt = libm.cos(t), libm.sin(t), t * t  # t * t: numpy's ** calls a host pow
+    h = length_mm * (1.0 - ct) / tt
+    dh_over_t = length_mm * (t * st - 2.0 * (1.0 - ct)) / (tt * tt)
+    t2 = theta * theta
+    h_s = length_mm * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
     dh_s = length_mm * (-1.0 / 12.0 + t2 / 180.0)
     return np.where(small, h_s, h), np.where(small, dh_s, dh_over_t)
 
@@ -39,11 +41,13 @@ def bend_angles(q_mm: np.ndarray, r_mm: float = R_MM) -> np.ndarray:
 def tip_mm(q_mm: np.ndarray, length_mm: float = L_MM, r_mm: float = R_MM) -> np.ndarray:
     """Tip position ``(x, y, z)`` in mm for cable pulls ``q_mm`` of shape ``(..., 2)``."""
     t = bend_angles(q_mm, r_mm)
-    theta = np.hypot(t[..., 0], t[..., 1])
+    theta = libm.hypot(t[..., 0], t[..., 1])
     h, _ = _h_and_dh(theta, length_mm)
     small = theta < _SERIES_BELOW
-    z_big = length_mm * np.sin(np.where(small, 1.0, theta)) / np.where(small, 1.0, theta)
-    z = np.where(small, length_mm * (1.0 - theta**2 / 6.0 + theta**4 / 120.0), z_big)
+    th = np.where(small, 1.0, theta)
+    z_big = length_mm * libm.sin(th) / th
+    t2 = theta * theta
+    z = np.where(small, length_mm * (1.0 - t2 / 6.0 + t2 * t2 / 120.0), z_big)
     return np.stack([h * t[..., 0], h * t[..., 1], z], axis=-1)
 
 
@@ -53,7 +57,7 @@ def jacobian(q_mm: np.ndarray, length_mm: float = L_MM, r_mm: float = R_MM) -> n
     In bend angles ``J = h I + (h'/theta) t t^T``; in cable space ``J_q = J / r``.
     """
     t = bend_angles(q_mm, r_mm)
-    theta = np.hypot(t[..., 0], t[..., 1])
+    theta = libm.hypot(t[..., 0], t[..., 1])
     h, dh_t = _h_and_dh(theta, length_mm)
     eye = np.eye(2)
     jac = h[..., None, None] * eye + dh_t[..., None, None] * t[..., :, None] * t[..., None, :]
@@ -64,11 +68,11 @@ def jacobian3(q_mm: np.ndarray, length_mm: float = L_MM, r_mm: float = R_MM) -> 
     """``d(x, y, z) / d(q_p, q_y)`` in mm/mm, shape ``(..., 3, 2)``: :func:`jacobian` and
     the row of ``z = L sin(theta) / theta``, ``dz/dt = L (theta cos - sin) / theta^3 t``."""
     t = bend_angles(q_mm, r_mm)
-    theta = np.hypot(t[..., 0], t[..., 1])
+    theta = libm.hypot(t[..., 0], t[..., 1])
     small = theta < _SERIES_BELOW
     th = np.where(small, 1.0, theta)
-    dz_t = np.where(small, length_mm * (-1.0 / 3.0 + theta**2 / 30.0),
-                    length_mm * (th * np.cos(th) - np.sin(th)) / th**3)
+    dz_t = np.where(small, length_mm * (-1.0 / 3.0 + theta * theta / 30.0),
+                    length_mm * (th * libm.cos(th) - libm.sin(th)) / (th * th * th))
     row = (dz_t[..., None] * t / r_mm)[..., None, :]
     return np.concatenate([jacobian(q_mm, length_mm, r_mm), row], axis=-2)
 
@@ -81,22 +85,22 @@ def inverse(xy_mm: np.ndarray, length_mm: float = L_MM, r_mm: float = R_MM) -> n
     Raises ``ValueError`` for a point outside the reachable disk.
     """
     xy = np.asarray(xy_mm, dtype=float)
-    rho = np.hypot(xy[..., 0], xy[..., 1])
+    rho = libm.hypot(xy[..., 0], xy[..., 1])
     theta_max = 2.33
-    rho_max = length_mm * (1.0 - np.cos(theta_max)) / theta_max
+    rho_max = length_mm * (1.0 - libm.cos(theta_max)) / theta_max
     if np.any(rho > rho_max):
         raise ValueError(f"target beyond the reachable radius {rho_max:.2f} mm")
     theta = np.clip(2.0 * rho / length_mm, 0.0, theta_max)  # straight-line first guess
     for _ in range(30):
         h, dh_t = _h_and_dh(theta, length_mm)
         f = h * theta - rho  # rho(theta) = h theta
-        df = h + dh_t * theta**2  # d(h theta)/dtheta = h + h' theta
+        df = h + dh_t * (theta * theta)  # d(h theta)/dtheta = h + h' theta
         step = f / df
         theta = np.clip(theta - step, 0.0, theta_max)
         if np.all(np.abs(step) < 1e-13):
             break
-    phi = np.arctan2(xy[..., 1], xy[..., 0])
-    return np.stack([theta * np.cos(phi), theta * np.sin(phi)], axis=-1) * r_mm
+    phi = libm.arctan2(xy[..., 1], xy[..., 0])
+    return np.stack([theta * libm.cos(phi), theta * libm.sin(phi)], axis=-1) * r_mm
 
 
 def backbone_mm(

@@ -25,8 +25,12 @@ suffix sums so one evaluation is O(n^2).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+from madqn.kernels.small import solve2
 
 N_CABLES = 4
 # foam array rows: origin, tangent u, tangent v, outward normal, (amplitude mm, wavelength mm, k_f)
@@ -84,10 +88,16 @@ def _cross(a, b):
 
 
 @njit(cache=True)
+def _dot3(a, b):
+    """``a . b`` of two 3-vectors in a fixed order (numba's ``@`` calls the host's BLAS)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(cache=True)
 def _foam_pen(p, foam):
     """Penetration (mm), its gradient (3,) and Hessian (3, 3) w.r.t. the point ``p``."""
     d = p - foam[0]
-    u, v, w = d @ foam[1], d @ foam[2], d @ foam[3]
+    u, v, w = _dot3(d, foam[1]), _dot3(d, foam[2]), _dot3(d, foam[3])
     amp, kap = foam[4, 0], 2.0 * np.pi / foam[4, 1]
     cu, su, cv, sv = np.cos(kap * u), np.sin(kap * u), np.cos(kap * v), np.sin(kap * v)
     pen = amp * cu * cv - w
@@ -96,6 +106,21 @@ def _foam_pen(p, foam):
     hes = (-k2 * cu * cv * (np.outer(foam[1], foam[1]) + np.outer(foam[2], foam[2]))
            + k2 * su * sv * (np.outer(foam[1], foam[2]) + np.outer(foam[2], foam[1])))
     return pen, grad, hes
+
+
+@njit(cache=True)
+def _add_foam_hessian(H, jac, gp, hp, kf, pen):
+    """``H += kf (a a^T + pen J hp J^T)`` with ``a = J gp``, sums in a fixed order."""
+    n = H.shape[0]
+    a = np.zeros(n)
+    jh = np.zeros((n, 3))  # J hp
+    for j in range(n):
+        a[j] = _dot3(jac[j], gp)
+        for m in range(3):
+            jh[j, m] = jac[j, 0] * hp[0, m] + jac[j, 1] * hp[1, m] + jac[j, 2] * hp[2, m]
+    for j in range(n):
+        for m in range(n):
+            H[j, m] += kf * (a[j] * a[m] + pen * _dot3(jh[j], jac[m]))
 
 
 @njit(cache=True)
@@ -146,7 +171,7 @@ def energy_terms(theta, kj, th0, consts, y_na, u, cscale, F, foam, rod, want_hes
     contact = np.zeros(3)
     kf = foam[4, 2]
     for k in range(1, n + 1):
-        E -= F[k] @ pts[k]
+        E -= _dot3(F[k], pts[k])
         if kf > 0.0:
             pen, gp, hp = _foam_pen(pts[k], foam)
             if pen > 0.0:
@@ -157,20 +182,19 @@ def energy_terms(theta, kj, th0, consts, y_na, u, cscale, F, foam, rod, want_hes
                     jac = np.zeros((n, 3))
                     for j in range(k):
                         jac[j] = _cross(ax[j], pts[k] - piv[j])
-                    a = jac @ gp
-                    H += kf * (np.outer(a, a) + pen * (jac @ hp @ jac.T))
+                    _add_foam_hessian(H, jac, gp, hp, kf, pen)
     kr = rod[0, 0]
     if kr > 0.0:  # flat rod: pen = n . (c - p_d) is linear in p_d; the Gauss-Newton term
         # here, the curvature of p_d(theta) via the load stiffness of Ft below
         kd = int(rod[0, 1])
-        pen = rod[1] @ (rod[2] - pts[kd])
+        pen = _dot3(rod[1], rod[2] - pts[kd])
         if pen > 0.0:
             E += 0.5 * kr * pen * pen
             Ft[kd] += kr * pen * rod[1]
             if want_hess:
                 a = np.zeros(n)
                 for j in range(kd):
-                    a[j] = _cross(ax[j], pts[kd] - piv[j]) @ rod[1]
+                    a[j] = _dot3(_cross(ax[j], pts[kd] - piv[j]), rod[1])
                 H += kr * np.outer(a, a)
     # loads: g_j = -w_j . sum_{k>j} (p_k - c_j) x F_k ; Hessian via S_l = sum F_k (p_k - c_l)^T
     fsum = np.zeros(3)
@@ -265,7 +289,9 @@ def newton(theta0, kj, th0, consts, y_na, u, cscale, F, foam, rod, max_iter, gto
         big = np.max(np.abs(d))
         if big > max_step:
             d *= max_step / big
-        slope = g @ d  # > 0: -d is a descent direction of E
+        slope = 0.0  # > 0: -d is a descent direction of E
+        for j in range(n):
+            slope += g[j] * d[j]
         t = 1.0
         for _ in range(20):
             tn = th - t * d
@@ -289,27 +315,27 @@ def geometric_angles(q_mm: np.ndarray, n: int, gap_mm: float, r_mm: float) -> np
     """
     q = np.asarray(q_mm, dtype=float)
     m = n // 2
-    s = np.sign(q)
-    ab = q / (m * r_mm)  # small-bend guess
-    for _ in range(50):
-        a, b = ab
+    s0, s1 = float(np.sign(q[0])), float(np.sign(q[1]))
+    a, b = float(q[0]) / (m * r_mm), float(q[1]) / (m * r_mm)  # small-bend guess
+    for _ in range(50):  # Newton in scalars (math's libm, a 2x2 solve of one's own)
+        ca, sa, cb, sb = math.cos(a / 2), math.sin(a / 2), math.cos(b / 2), math.sin(b / 2)
         # shortening of the pulled cables (+x side for q_p > 0, +y for q_y > 0); an axis
         # with no pull stays straight by symmetry
-        fa = m * (gap_mm - gap_mm * np.cos(a / 2) + 2 * s[0] * r_mm * np.sin(a / 2)) \
-            + m * (gap_mm - gap_mm * np.cos(b / 2)) - abs(q[0])
-        fb = m * (gap_mm - gap_mm * np.cos(b / 2) + 2 * s[1] * r_mm * np.sin(b / 2)) \
-            + m * (gap_mm - gap_mm * np.cos(a / 2)) - abs(q[1])
-        ga, gb = 0.5 * gap_mm * np.sin(a / 2), 0.5 * gap_mm * np.sin(b / 2)
-        jac = m * np.array([[ga + s[0] * r_mm * np.cos(a / 2), gb],
-                            [ga, gb + s[1] * r_mm * np.cos(b / 2)]])
-        for ax in range(2):
-            if s[ax] == 0.0:
-                jac[ax] = [1.0 if ax == 0 else 0.0, 1.0 if ax == 1 else 0.0]
-                fa, fb = (a, fb) if ax == 0 else (fa, b)
-        step = np.linalg.solve(jac, np.array([fa, fb]))
-        ab = ab - step
-        if np.max(np.abs(step)) < 1e-14:
+        fa = m * (gap_mm - gap_mm * ca + 2 * s0 * r_mm * sa) + m * (gap_mm - gap_mm * cb) \
+            - abs(float(q[0]))
+        fb = m * (gap_mm - gap_mm * cb + 2 * s1 * r_mm * sb) + m * (gap_mm - gap_mm * ca) \
+            - abs(float(q[1]))
+        ga, gb = 0.5 * gap_mm * sa, 0.5 * gap_mm * sb
+        jac = [[m * (ga + s0 * r_mm * ca), m * gb], [m * ga, m * (gb + s1 * r_mm * cb)]]
+        if s0 == 0.0:
+            jac[0], fa = [1.0, 0.0], a
+        if s1 == 0.0:
+            jac[1], fb = [0.0, 1.0], b
+        da, db = solve2(jac[0][0], jac[0][1], jac[1][0], jac[1][1], fa, fb)
+        a, b = a - da, b - db
+        if max(abs(da), abs(db)) < 1e-14:
             break
+    ab = (a, b)
     theta = np.empty(n)
     theta[0::2], theta[1::2] = ab[0], ab[1]
     return theta

@@ -21,6 +21,7 @@ fixes the observations.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -134,7 +135,10 @@ def capstan_scale(theta_rad: np.ndarray, mu: float, n_cables: int = 4) -> np.nda
 
     Every cable turns through each joint's angle, whichever side of the joint it runs on.
     """
-    return np.full(n_cables, np.exp(-mu * float(np.sum(np.abs(theta_rad)))))
+    wrap = 0.0
+    for th in np.asarray(theta_rad, dtype=float).ravel():  # a fixed order, joint by joint
+        wrap += abs(float(th))
+    return np.full(n_cables, math.exp(-mu * wrap))
 
 
 class Tracker:

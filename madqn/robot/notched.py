@@ -18,6 +18,8 @@ implies.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from madqn.plant import DT_S, Plant, PlantState
@@ -40,10 +42,12 @@ def notch_section(od_mm: float, id_mm: float, depth_mm: float) -> tuple[float, f
     def segment(rad: float) -> tuple[float, float, float]:
         if c >= rad:
             return 0.0, 0.0, 0.0
-        a = np.arccos(c / rad)
-        area = rad**2 * (a - np.sin(a) * np.cos(a))
-        first = 2.0 / 3.0 * rad**3 * np.sin(a) ** 3
-        second = rad**4 / 4.0 * (a - np.sin(a) * np.cos(a) + 2.0 * np.sin(a) ** 3 * np.cos(a))
+        # math's scalar libm, not numpy's CPU-dispatched ufuncs; powers as products
+        a = math.acos(c / rad)
+        sa, ca, r2 = math.sin(a), math.cos(a), rad * rad
+        area = r2 * (a - sa * ca)
+        first = 2.0 / 3.0 * (r2 * rad) * (sa * sa * sa)
+        second = r2 * r2 / 4.0 * (a - sa * ca + 2.0 * (sa * sa * sa) * ca)
         return area, first, second
 
     ao, fo, so = segment(ro)

@@ -27,10 +27,12 @@ obstacle, see :class:`RodObstacle`; its force then follows the robot's motion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from madqn.kernels import libm
 from madqn.robot.chain import FOAM_ROWS, ROD_ROWS
 
 SCENES = ("free", "foam", "rod")
@@ -55,7 +57,7 @@ def unit(v, what: str, allow_zero: bool = False) -> np.ndarray:
     a = np.asarray(v, dtype=float)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ValueError(f"{what} must be a finite 3-vector, got {v!r}")
-    n = float(np.linalg.norm(a))
+    n = libm.norm3(a)
     if n == 0.0:
         if allow_zero:
             return a
@@ -80,7 +82,7 @@ class Foam:
         u = np.array([1.0, 0.0, 0.0])
         # untilted: normal -y (up toward the robot), v along +z; tilting turns the normal
         # toward -z so the plane faces the tip coming down and back
-        nrm = np.array([0.0, -np.cos(a), -np.sin(a)])
+        nrm = np.array([0.0, -math.cos(a), -math.sin(a)])
         v = np.cross(nrm, u)
         return np.array([self.origin_mm, u, v, nrm], dtype=float)
 
@@ -277,7 +279,7 @@ class RodObstacle:
                     "k_N_per_mm": self.k_N_per_mm}
         p = np.asarray(disk_mm, dtype=float)
         point = (p + float(self.normal @ (self.plane - p)) * self.normal).tolist()
-        return {"active": True, "force_N": float(np.linalg.norm(self.force)),
+        return {"active": True, "force_N": libm.norm3(self.force),
                 "position_mm": point, "contact_point_mm": point,
                 "depth_mm": float(self.normal @ (self.plane - self.touch)),
                 "k_N_per_mm": self.k_N_per_mm}

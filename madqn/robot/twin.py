@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from madqn.kernels import libm
 from madqn.plant import DT_S, Plant, PlantState
 from madqn.robot import cc
 from madqn.robot.chain import Chain, kinematics, motor_pulls
@@ -195,7 +196,7 @@ class TwinPlant(Plant):
             rod = self.rod.settle(pts[d])
         self._backbone = pts
         tip = pts[-1].copy()
-        contact = float(np.linalg.norm(foam_force) + np.linalg.norm(rod))
+        contact = libm.norm3(foam_force) + libm.norm3(rod)
         return PlantState(true_tip_mm=tip, measured_tip_mm=self.tracker.measure(tip, self.rng),
                           contact_N=contact, backbone_mm=pts,
                           payload_g=self.scene.payload_at(self.t_s),
