@@ -23,6 +23,24 @@ pytestmark = pytest.mark.slow  # make check: the whole paper on the twin
 
 # every counted statement of data/paper/claims.yaml
 CLAIMS = [s.claim for s in claims_mod.load_statements() if s.counted == "claim"]
+PER_SEED = "data/results/per_seed.csv"
+# the per-seed rows computed from the loop's wall clock (episodes' wall_s): the host's own
+WALL_CLOCK_CLAIMS = ("measured compute",)
+
+
+def _committed(path: str) -> bytes:
+    """The committed bytes of ``path`` (git's HEAD; the file as found where no git)."""
+    out = subprocess.run(["git", "show", f"HEAD:{path}"], cwd=ROOT, capture_output=True)
+    return out.stdout if out.returncode == 0 else (ROOT / path).read_bytes()
+
+
+def _host_free_lines(csv: bytes) -> list[bytes]:
+    """The per-seed CSV's lines without the wall-clock rows."""
+    return [line for line in csv.splitlines()
+            if not any(c.encode() in line for c in WALL_CLOCK_CLAIMS)]
+
+
+COMMITTED_PER_SEED = _committed(PER_SEED)  # read before the run below rewrites the file
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +65,24 @@ def test_every_figure_and_table_is_written(results):
             assert (ROOT / "figures" / f"{name}.{ext}").stat().st_size > 1000, name
     for ext in ("csv", "md", "tex"):
         assert (ROOT / "figures" / f"results.{ext}").exists()
+
+
+def test_per_seed_values_are_the_committed_bytes(results):
+    """The cross-host check: every per-seed value the run writes equals the committed one
+    byte for byte, the wall-clock rows aside (on another host they are its own time)."""
+    written = _host_free_lines((ROOT / PER_SEED).read_bytes())
+    committed = _host_free_lines(COMMITTED_PER_SEED)
+    assert len(written) == len(committed) > 600
+    differ = [(a, b) for a, b in zip(committed, written, strict=True) if a != b]
+    assert not differ, f"{len(differ)} per-seed rows differ, first: {differ[0]}"
+
+
+def test_host_free_lines_drop_only_the_wall_clock_rows():
+    lines = COMMITTED_PER_SEED.splitlines()
+    kept = _host_free_lines(COMMITTED_PER_SEED)
+    dropped = [line for line in lines if line not in kept]
+    assert dropped and all(b"measured compute" in line for line in dropped)
+    assert len(kept) > 600
 
 
 @pytest.mark.parametrize("claim", CLAIMS)

@@ -20,7 +20,8 @@ from tests.conftest import ROOT
 # one small stage set: hw_train (the learner on the twin, shielded) and foam (the
 # trained policy and both KMOCs on the twin in its foam contact)
 STAGE = ("stage=foam", "profile=smoke", "seeds=1", "hw_train.episodes=1", "foam.repeats=1",
-         "foam.points_mm=[[0.0,8.0]]", "foam.lines.y10.duration_s=1.0",
+         "agent.hidden=[24,13]", "baseline_dqn.hidden=[24,13]",  # odd widths: leftover lanes
+         "foam.points_mm=[]", "foam.lines.y10.duration_s=1.0",
          "foam.lines.y12.duration_s=1.0", "trajectory.lead_in_steps=2", "jobs=1")
 WALL_CLOCK = ("wall_s",)
 FORCED = {

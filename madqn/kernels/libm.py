@@ -21,54 +21,59 @@ from numba import njit
 
 @njit(cache=True)
 def _cos(x):
-    out = np.empty_like(x)
-    for i in range(x.size):
-        out[i] = math.cos(x[i])
+    out = np.empty(x.shape)
+    for i, v in np.ndenumerate(x):
+        out[i] = math.cos(v)
     return out
 
 
 @njit(cache=True)
 def _sin(x):
-    out = np.empty_like(x)
-    for i in range(x.size):
-        out[i] = math.sin(x[i])
+    out = np.empty(x.shape)
+    for i, v in np.ndenumerate(x):
+        out[i] = math.sin(v)
     return out
 
 
 @njit(cache=True)
 def _exp(x):
-    out = np.empty_like(x)
-    for i in range(x.size):
-        out[i] = math.exp(x[i])
+    out = np.empty(x.shape)
+    for i, v in np.ndenumerate(x):
+        out[i] = math.exp(v)
     return out
 
 
 @njit(cache=True)
-def _arctan2(y, x):
-    out = np.empty_like(y)
-    for i in range(y.size):
-        out[i] = math.atan2(y[i], x[i])
+def _arctan2(a, b):
+    out = np.empty(a.shape)
+    for i, v in np.ndenumerate(a):
+        out[i] = math.atan2(v, b[i])
     return out
 
 
 @njit(cache=True)
-def _hypot(x, y):
-    out = np.empty_like(x)
-    for i in range(x.size):
-        out[i] = math.hypot(x[i], y[i])
+def _hypot(a, b):
+    out = np.empty(a.shape)
+    for i, v in np.ndenumerate(a):
+        out[i] = math.hypot(v, b[i])
     return out
 
 
 def _unary(kernel, x):
     a = np.asarray(x, dtype=np.float64)
-    out = kernel(np.ascontiguousarray(a).ravel()).reshape(a.shape)
-    return out[()] if a.ndim == 0 else out
+    if a.ndim == 0:  # through the same kernel (CPython's hypot is not libm's)
+        return kernel(a.reshape(1))[0]
+    return kernel(a)
 
 
 def _binary(kernel, x, y):
-    a, b = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
-    out = kernel(np.ascontiguousarray(a).ravel(), np.ascontiguousarray(b).ravel())
-    return out.reshape(a.shape)[()] if a.ndim == 0 else out.reshape(a.shape)
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if a.shape != b.shape:
+        shape = np.broadcast_shapes(a.shape, b.shape)
+        a, b = np.broadcast_to(a, shape), np.broadcast_to(b, shape)
+    if a.ndim == 0:
+        return kernel(a.reshape(1), b.reshape(1))[0]
+    return kernel(a, b)
 
 
 def cos(x):

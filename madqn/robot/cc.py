@@ -10,7 +10,10 @@ smooth through the straight configuration (no singularity at ``theta = 0``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from madqn.kernels import libm
 from madqn.plant import DT_S, NOMINAL_R_MM, Plant, PlantState
@@ -20,17 +23,31 @@ R_MM = NOMINAL_R_MM  # cable offset from the axis for the 8 mm robot (assumption
 _SERIES_BELOW = 1e-2  # rad; below this the closed forms lose digits to cancellation
 
 
+@njit(cache=True)
+def _h_dh_kernel(theta, length, series_below):
+    h = np.empty(theta.shape)
+    dh = np.empty(theta.shape)
+    for i, t in np.ndenumerate(theta):
+        length_mm = length[i]
+        if t < series_below:
+            t2 = t * t
+            h[i] = length_mm * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
+            dh[i] = length_mm * (-1.0 / 12.0 + t2 / 180.0)
+        else:  # libm's cos and sin, products for the powers (numpy's ** calls a host pow)
+            ct, tt = math.cos(t), t * t
+            h[i] = length_mm * (1.0 - ct) / tt
+            dh[i] = length_mm * (t * math.sin(t) - 2.0 * (1.0 - ct)) / (tt * tt)
+    return h, dh
+
+
 def _h_and_dh(theta: np.ndarray, length_mm: float) -> tuple[np.ndarray, np.ndarray]:
     """Return ``h(theta)`` and ``h'(theta) / theta`` with a series near straight."""
-    small = theta < _SERIES_BELOW
-    t = np.where(small, 1.0, theta)  # placeholder avoids 0/0 in the masked branch
-    ct, st, tt = libm.cos(t), libm.sin(t), t * t  # t * t: numpy's ** calls a host pow
-    h = length_mm * (1.0 - ct) / tt
-    dh_over_t = length_mm * (t * st - 2.0 * (1.0 - ct)) / (tt * tt)
-    t2 = theta * theta
-    h_s = length_mm * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
-    dh_s = length_mm * (-1.0 / 12.0 + t2 / 180.0)
-    return np.where(small, h_s, h), np.where(small, dh_s, dh_over_t)
+    th = np.asarray(theta, dtype=float)
+    length = np.broadcast_to(np.asarray(length_mm, dtype=float), th.shape)
+    if th.ndim == 0:
+        h, dh = _h_dh_kernel(th.reshape(1), length.reshape(1), _SERIES_BELOW)
+        return h[0], dh[0]
+    return _h_dh_kernel(th, length, _SERIES_BELOW)
 
 
 def bend_angles(q_mm: np.ndarray, r_mm: float = R_MM) -> np.ndarray:
