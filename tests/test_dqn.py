@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from madqn.agents.dqn import DQNConfig, StackedDQN
+from madqn.agents.dqn import DQNConfig, StackedDQN, td_loss
 
 torch.set_num_threads(1)  # small matmuls: one thread avoids oversubscription
 
@@ -117,3 +117,26 @@ def test_stacked_sets_learn_exactly_as_apart():
         mine, ref = both.get_rows(np.arange(3))[key], a.get_rows(np.arange(2))[key]
         for m, r, o in zip(mine, ref, b.get_rows(np.arange(1))[key], strict=True):
             assert torch.equal(m[:2], r) and torch.equal(m[2:], o)
+
+
+@pytest.mark.parametrize("huber", [False, True])
+def test_td_loss_is_aten_s_loss_in_a_fixed_order(huber):
+    gen = torch.Generator().manual_seed(5)
+    diff = torch.randn(4, 100, 2, generator=gen) * 1.5
+    ready = np.array([True, False, True, True])
+    if huber:
+        per = torch.nn.functional.smooth_l1_loss(diff, torch.zeros_like(diff),
+                                                 reduction="none")
+    else:
+        per = diff**2
+    want = per.mean(dim=1).sum(dim=1)[torch.from_numpy(ready)].double().mean().item()
+    got = td_loss(diff.numpy(), ready, huber)
+    assert got == pytest.approx(want, rel=1e-6)
+    # the order is the index order: learner 0's loss alone, summed row by row in float32
+    acc = np.float32(0)
+    for r in range(100):
+        d = diff.numpy()[0, r, 0]
+        acc += (np.float32(0.5) * d * d if abs(d) < 1 else abs(d) - np.float32(0.5)) \
+            if huber else d * d
+    alone = td_loss(diff.numpy()[:, :, :1], np.array([True, False, False, False]), huber)
+    assert alone == float(acc / np.float32(100))

@@ -5,7 +5,7 @@ import pytest
 import torch
 from torch import nn
 
-from madqn.agents.adam import StackedAdam
+from madqn.agents.adam import StackedAdam, bias_factors, power_by_squaring
 from madqn.agents.qnet import StackedMLP, flop_per_update, row_runs
 
 SIZES = (2, 180, 180, 180, 4)
@@ -114,34 +114,27 @@ def test_row_runs_and_masked_runs_equal_one_learner_at_a_time():
 
 
 def _aten_adam_step(opt: StackedAdam, grad: torch.Tensor, mask: np.ndarray) -> None:
-    """The previous StackedAdam.step, nine aten operations per row run: the oracle."""
+    """The nine aten operations per row run of torch.optim.Adam, with the IEEE square root
+    (numpy's float32 sqrt, correctly rounded in every SIMD path) and the bias factors of
+    :func:`bias_factors`: the oracle."""
     n, (b1, b2) = opt.n, opt.betas
     opt.steps += torch.from_numpy(mask.astype(np.int64))
-    t = opt.steps.to(torch.float64)
-    step_size = (opt.lr / (1.0 - b1**t)).to(torch.float32).view(n, 1)
-    bc2_sqrt = torch.sqrt(1.0 - b2**t).to(torch.float32).view(n, 1)
+    step_tab, bc2_tab = bias_factors(opt.lr, opt.betas, int(opt.steps.max()) + 1)
+    t = opt.steps.numpy()
+    step_size = torch.from_numpy(step_tab[t]).view(n, 1)
+    bc2_sqrt = torch.from_numpy(bc2_tab[t]).view(n, 1)
     p, ea, eas = (x.view(n, -1) for x in (opt.params, opt.exp_avg, opt.exp_avg_sq))
     g = grad.view(n, -1)
     for lo, hi in row_runs(mask):
         r = slice(lo, hi)
         ea[r].lerp_(g[r], 1 - b1)
         eas[r].mul_(b2).addcmul_(g[r], g[r], value=1 - b2)
-        denom = torch.sqrt(eas[r]).div_(bc2_sqrt[r]).add_(opt.eps)
+        denom = torch.from_numpy(np.sqrt(eas[r].numpy())).div_(bc2_sqrt[r]).add_(opt.eps)
         p[r].sub_(torch.mul(ea[r], step_size[r]).div_(denom))
 
 
 @pytest.mark.parametrize("eps", [1e-8, 0.0])
-@pytest.mark.parametrize("vml", [True, False], ids=["one-pass", "passes"])
-def test_fused_adam_gives_the_bits_of_the_aten_operations(eps, vml, monkeypatch):
-    from madqn.agents import adam
-
-    if vml:
-        if not torch.backends.mkl.is_available():
-            pytest.skip("this torch has no MKL: the one-pass step does not run")
-        # with MKL (the pinned x86_64 build) the one-pass step must be the one taken
-        assert adam._vml_sqrt_address(), "this torch's MKL root is the one-pass step's"
-    else:  # a torch without MKL's vmsSqrt: the numba passes around torch.sqrt
-        monkeypatch.setattr(adam, "_vml_sqrt_address", lambda: 0)
+def test_fused_adam_gives_the_bits_of_the_aten_operations(eps):
     # gradients over 30 decades, so moments go subnormal (the skipped square roots)
     n, p = 5, 3001
     rng = np.random.default_rng(4)
@@ -174,17 +167,27 @@ def test_nan_gradients_propagate_as_in_aten():
 
 
 @pytest.mark.parametrize("lr,betas", [(1e-4, (0.9, 0.999)), (3e-3, (0.8, 0.99))])
-def test_bias_correction_table_equals_the_per_step_aten_factors(lr, betas):
+def test_bias_correction_table_is_torchs_to_the_last_bit_or_one(lr, betas):
+    """The squaring's factors against aten's ``pow`` (torch.optim.Adam's bias corrections):
+    the same float32 nearly always, never more than one unit of the last place apart; and
+    the table is the same whatever size it is grown to."""
     opt = StackedAdam(torch.zeros(6), 3, lr=lr, betas=betas)
     t_all = np.arange(1, 30_001)
     table_step, table_bc2 = opt._factors(t_all)
-    for n in (1, 3, 7):  # what a step of n learners computed, vector by vector
-        for lo in range(1, 30_001 - n, n):
-            t = torch.arange(lo, lo + n, dtype=torch.float64)
-            step = (lr / (1.0 - betas[0]**t)).to(torch.float32).numpy()
-            bc2 = torch.sqrt(1.0 - betas[1]**t).to(torch.float32).numpy()
-            assert np.array_equal(step, table_step[lo - 1:lo - 1 + n])
-            assert np.array_equal(bc2, table_bc2[lo - 1:lo - 1 + n])
+    t = torch.from_numpy(t_all).to(torch.float64)
+    step = (lr / (1.0 - betas[0]**t)).to(torch.float32).numpy()
+    bc2 = torch.sqrt(1.0 - betas[1]**t).to(torch.float32).numpy()
+    for mine, aten in ((table_step, step), (table_bc2, bc2)):
+        ulps = np.abs(mine.view(np.int32) - aten.view(np.int32))
+        assert ulps.max() <= 1 and (ulps == 0).mean() > 0.99
+    small_step, small_bc2 = bias_factors(lr, betas, 100)
+    assert np.array_equal(small_step[1:], table_step[:99])
+    assert np.array_equal(small_bc2[1:], table_bc2[:99])
+
+
+def test_power_by_squaring_is_exact_where_the_powers_are():
+    assert power_by_squaring(0.5, np.arange(60)).tolist() == [0.5**k for k in range(60)]
+    assert power_by_squaring(3.0, np.array([0, 1, 5, 20])).tolist() == [1, 3, 243, 3**20]
 
 
 def test_row_runs_compute_the_same_rows_as_the_whole_stack():

@@ -2,11 +2,11 @@
 
 :class:`StackedAdam` keeps a step count per learner and a per-learner mask: a learner left
 out of an update keeps its weights, moments and step count bit for bit. Its element-wise
-work is one compiled pass per chunk of a row (moments, MKL's square root called as aten
-calls it, the step) where this torch's ``torch.sqrt`` is MKL's ``vmsSqrt``, else two
-compiled passes around ``torch.sqrt``: either way the same roundings, in the same order, as
-the nine aten operations it replaces, without their passes over memory or MKL's slow
-roots of 0.
+work is one compiled pass over the rows: the moments, the IEEE square root (correctly
+rounded on every host; aten's ``torch.sqrt`` is MKL's ``vmsSqrt``, whose last bit depends
+on the CPU), the step; the roundings of the nine aten operations it replaces, in their
+order, without their passes over memory. The bias corrections ``b^t`` are products in
+float64 (squaring, no ``pow``), so they too are the same on every host.
 
 Subnormal first moments. A weight whose gradient is exactly 0 (a ReLU unit that never
 fires on the batch) has its first moment decay as ``m <- m - (1 - b1) m``. Once ``m`` is
@@ -26,10 +26,6 @@ file because numba's cache of a kernel only sees the file that defines it.)
 
 from __future__ import annotations
 
-import ctypes
-import functools
-import os
-import sys
 from fractions import Fraction
 
 import numpy as np
@@ -38,7 +34,9 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from madqn.agents.qnet import row_runs
+# fma32 is an intrinsic inlined into these kernels: a change to it must touch this file
+# too, or numba's cache (which sees only this file) keeps the old code
+from madqn.kernels.gemm import fma32
 
 SIGN = np.uint32(0x80000000)
 MAGNITUDE = np.uint32(0x7FFFFFFF)
@@ -93,25 +91,11 @@ def product_is_zero(bits, c):
     return c > 0 and np.float64(bits & MAGNITUDE) * c <= 0.5
 
 
-@intrinsic
-def _fma32(typingctx, a, b, c):
-    """``a * b + c`` rounded once (LLVM's ``fma.f32``): aten's vectorised lerp and addcmul
-    fuse these products, so the fused Adam must too to give the same bits."""
-    sig = types.float32(types.float32, types.float32, types.float32)
-
-    def codegen(context, builder, signature, args):
-        f32 = ir.FloatType()
-        fn = builder.module.declare_intrinsic("llvm.fma", [f32], ir.FunctionType(f32, [f32] * 3))
-        return builder.call(fn, args)
-
-    return sig, codegen
-
-
 @njit(inline="always")
 def _moments(gj, mj, vj, w1, b2, c2):
     """``m = lerp(m, g, w1)``, ``v = b2 v + c2 g^2``, as aten computes them."""
     # m_t = m + (1-b1)(g - m) = b1 m + (1-b1) g;  v_t = b2 v + (1-b2) g^2 (w1 = 1-b1, c2 = 1-b2)
-    return _fma32(w1, gj - mj, mj), _fma32(c2 * gj, gj, vj * b2)
+    return fma32(w1, gj - mj, mj), fma32(c2 * gj, gj, vj * b2)
 
 
 @njit(inline="always")
@@ -127,111 +111,32 @@ def _update(pj, mj, vj, root, s, b, eps, v_min):
 
 
 @njit(cache=True, error_model="numpy")  # IEEE division: x/0 is inf or NaN, as in aten
-def _adam_moments(g, m, v, rows, w1, b2, c2, v_min, sqrt_in):
-    """Pass 1 over learner rows ``rows``: the moments, and ``sqrt_in = v``, or 1 where
-    ``v < v_min`` (pass 2 does not read those roots: MKL's square root of 0 or of a
-    subnormal is ten times slower)."""
-    for k in rows:
-        for j in range(g.shape[1]):
-            m[k, j], vj = _moments(g[k, j], m[k, j], v[k, j], w1, b2, c2)
-            v[k, j] = vj
-            sqrt_in[k, j] = np.float32(1.0) if vj < v_min else vj  # the root's input: v_t
+def _adam_fused(p, g, m, v, rows, w1, b2, c2, step_size, bc2_sqrt, eps, v_min, keep):
+    """One pass over learner rows ``rows``: the moments, ``sqrt(v_t)`` (IEEE, skipped
+    where ``v_t < v_min``: the denominator is then ``eps``) and the step, per element.
 
-
-@njit(cache=True, error_model="numpy")
-def _adam_apply(p, m, v, sqrt_v, rows, step_size, bc2_sqrt, eps, v_min):
-    """Pass 2: ``p -= (m step_size) / (sqrt_v / bc2_sqrt + eps)`` with per-learner factors;
-    the denominator is ``eps`` where ``v < v_min`` (what the root would round to)."""
-    for k in rows:
-        s, b = step_size[k], bc2_sqrt[k]
-        for j in range(p.shape[1]):
-            # p_t = p - s m_t / (sqrt(v_t) / b + eps)
-            p[k, j] = _update(p[k, j], m[k, j], v[k, j], sqrt_v[k, j], s, b, eps, v_min)
-
-
-# aten's mode for MKL's vector square root (aten/src/ATen/cpu/vml.h):
-# VML_HA | VML_FTZDAZ_OFF | VML_ERRMODE_IGNORE
-_VML_MODE = np.int64(0x2 | 0x140000 | 0x100)
-# elements of a row per root call in the one-pass step: its six 16 KB slices stay in the
-# L2 cache between the passes (1.3-1.6x the three passes' rate here; 2048 is as fast)
-SQRT_CHUNK = 4096
-
-
-@functools.cache  # one library lookup and check per process, not per optimiser
-def _vml_sqrt_address() -> int:
-    """Address of MKL's ``vmsSqrt`` (the kernel of ``torch.sqrt`` on float32 here), or 0
-    where this torch has none or its ``torch.sqrt`` gives other bits (a check on floats
-    where MKL's and the IEEE root differ): then the fused step falls back to the passes."""
-    name = {"darwin": "libtorch_cpu.dylib", "win32": "torch_cpu.dll"}.get(
-        sys.platform, "libtorch_cpu.so")
-    try:
-        fn = ctypes.CDLL(os.path.join(os.path.dirname(torch.__file__), "lib", name)).vmsSqrt
-    except (OSError, AttributeError):
-        return 0
-    fn.restype = None
-    fn.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64]
-    x = np.linspace(1.0, 4.0, 4099, dtype=np.float32)
-    mine = np.empty_like(x)
-    fn(x.size, x.ctypes.data, mine.ctypes.data, int(_VML_MODE))
-    same = np.array_equal(mine.view(np.uint32),
-                          torch.sqrt(torch.from_numpy(x)).numpy().view(np.uint32))
-    return int(ctypes.cast(fn, ctypes.c_void_p).value or 0) if same else 0
-
-
-@intrinsic
-def _call_vml(typingctx, fn, n, src, dst, mode):
-    """``fn(n, src, dst, mode)`` for the address ``fn`` of ``vmsSqrt`` (float pointers)."""
-    sig = types.void(fn, n, src, dst, mode)
-
-    def codegen(context, builder, signature, args):
-        fn, n, src, dst, mode = args
-        f32p = ir.PointerType(ir.FloatType())
-        fnty = ir.FunctionType(ir.VoidType(), [ir.IntType(32), f32p, f32p, ir.IntType(64)])
-        builder.call(builder.inttoptr(fn, fnty.as_pointer()),
-                     [builder.trunc(n, ir.IntType(32)), builder.inttoptr(src, f32p),
-                      builder.inttoptr(dst, f32p), mode])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@njit(cache=True, error_model="numpy")
-def _adam_fused(p, g, m, v, rows, w1, b2, c2, step_size, bc2_sqrt, eps, v_min, sqrt_fn,
-                chunk_in, chunk_out, keep):
-    """Pass 1, MKL's root and pass 2 chunk by chunk of ``chunk_in.size`` elements, which
-    stay in the L2 cache between them (``SQRT_CHUNK``): the same operations on each element as
-    :func:`_adam_moments`, ``torch.sqrt`` and :func:`_adam_apply`, with half their
-    traffic to memory.
-
-    Subnormal moments (module docstring) never reach a float operation: in pass 1 a
-    subnormal ``m`` with a zero gradient decays through :func:`decay_units` (``keep`` is
-    ``1 - w1`` as a float64, exactly; 0 turns this off), in pass 2 one whose ``m s``
-    rounds to zero (for ``s < 1``) enters the step as that signed zero. Selects, not
-    branches, so the loops stay vectorised."""
-    c, width = chunk_in.size, g.shape[1]
-    src, dst = chunk_in.ctypes.data, chunk_out.ctypes.data
+    Subnormal moments (module docstring) never reach a float operation: a subnormal ``m``
+    with a zero gradient decays through :func:`decay_units` (``keep`` is ``1 - w1`` as a
+    float64, exactly; 0 turns this off), and one whose ``m s`` rounds to zero (for
+    ``s < 1``) enters the step as that signed zero. Selects, not branches, so the loop
+    stays vectorised."""
     for k in rows:
         s, b = step_size[k], bc2_sqrt[k]  # lr / (1 - b1^t), sqrt(1 - b2^t) of learner k
         s64 = np.float64(s) if s < 1 else 0.0  # 0: no zero-product shortcut
         gk, mk, vk, pk = g[k], m[k], v[k], p[k]
-        for lo in range(0, width, c):
-            n = min(c, width - lo)
-            gc, mc, vc, pc = gk[lo:lo + n], mk[lo:lo + n], vk[lo:lo + n], pk[lo:lo + n]
-            for j in range(n):
-                gj, m_bits = gc[j], bits_of(mc[j])
-                dead = keep > 0 and gj == 0 and is_subnormal(m_bits)
-                # m_t, v_t; a dead unit's m enters as 0 (its v_t is the same: g = 0)
-                m_in = float_of(m_bits & SIGN) if dead else mc[j]
-                mj, vj = _moments(gj, m_in, vc[j], w1, b2, c2)
-                mc[j] = float_of(decay_units(m_bits, keep)) if dead else mj
-                vc[j] = vj
-                chunk_in[j] = np.float32(1.0) if vj < v_min else vj
-            _call_vml(sqrt_fn, n, src, dst, _VML_MODE)  # chunk_out = sqrt(v_t)
-            for j in range(n):  # p_t = p - s m_t / (sqrt(v_t) / b + eps)
-                m_bits = bits_of(mc[j])
-                zero = is_subnormal(m_bits) and product_is_zero(m_bits, s64)
-                mj = float_of(m_bits & SIGN) if zero else mc[j]  # m_t s is that signed 0
-                pc[j] = _update(pc[j], mj, vc[j], chunk_out[j], s, b, eps, v_min)
+        for j in range(g.shape[1]):
+            gj, m_bits = gk[j], bits_of(mk[j])
+            dead = keep > 0 and gj == 0 and is_subnormal(m_bits)
+            # m_t, v_t; a dead unit's m enters as 0 (its v_t is the same: g = 0)
+            m_in = float_of(m_bits & SIGN) if dead else mk[j]
+            mj, vj = _moments(gj, m_in, vk[j], w1, b2, c2)
+            mj = float_of(decay_units(m_bits, keep)) if dead else mj
+            mk[j], vk[j] = mj, vj
+            root = np.sqrt(np.float32(1.0) if vj < v_min else vj)  # IEEE, correctly rounded
+            m_bits = bits_of(mj)
+            zero = is_subnormal(m_bits) and product_is_zero(m_bits, s64)
+            mj = float_of(m_bits & SIGN) if zero else mj  # m_t s is that signed 0
+            pk[j] = _update(pk[j], mj, vj, root, s, b, eps, v_min)  # p - s m / (root/b + eps)
 
 
 def _decay_factor(beta1: float) -> float:
@@ -261,6 +166,30 @@ def _skip_sqrt_below(beta2: float, eps: float) -> np.float32:
     return np.float32(tiny) if eps32 > 0 and worst < float(np.spacing(eps32)) / 2 else np.float32(0)
 
 
+def power_by_squaring(base: float, t: np.ndarray) -> np.ndarray:
+    """``base^t`` (float64) for integer ``t >= 0``, by repeated squaring: the products of
+    ``base^(2^i)`` over the set bits of ``t``, lowest first, each an IEEE multiply (numpy's
+    and libm's ``pow`` pick code by CPU)."""
+    e = np.asarray(t, dtype=np.int64).copy()
+    out = np.ones(e.shape)
+    sq = float(base)
+    while e.any():
+        out = np.where(e & 1, out * sq, out)
+        sq *= sq
+        e >>= 1
+    return out
+
+
+def bias_factors(lr: float, betas: tuple[float, float], size: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """``lr / (1 - b1^t)`` and ``sqrt(1 - b2^t)`` for ``t = 0 .. size - 1``, in float64
+    rounded to float32 (``t = 0`` is inf and 0, never read: a stepped learner has t >= 1)."""
+    t = np.arange(size)
+    with np.errstate(divide="ignore"):
+        step = (lr / (1.0 - power_by_squaring(betas[0], t))).astype(np.float32)
+    return step, np.sqrt(1.0 - power_by_squaring(betas[1], t)).astype(np.float32)
+
+
 class StackedAdam:
     """Adam over the flat buffer ``(N * P,)`` of :class:`StackedMLP` (learner-major), with
     a step count and a mask per learner.
@@ -279,10 +208,6 @@ class StackedAdam:
         self.exp_avg_sq = torch.zeros_like(params)
         self.steps = torch.zeros(n, dtype=torch.int64)
         self._steps = self.steps.numpy()  # shares memory with ``steps``
-        self._sqrt_fn = _vml_sqrt_address()
-        # the root's buffer: a chunk of a row for the fused step, else every row
-        self._sqrt_v = (torch.empty(2, SQRT_CHUNK) if self._sqrt_fn
-                        else torch.empty_like(params).view(n, -1))
         self._np = tuple(x.view(n, -1).numpy() for x in (params, self.exp_avg, self.exp_avg_sq))
         self._v_min = _skip_sqrt_below(self.betas[1], self.eps)
         self._step_size = self._bc2_sqrt = np.empty(0, np.float32)
@@ -290,16 +215,11 @@ class StackedAdam:
 
     def _factors(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``lr / (1 - b1^t)`` and ``sqrt(1 - b2^t)`` (float64, rounded to float32) for step
-        counts ``t``, from a table grown in blocks: the same aten operations on a longer
-        vector give the same bits (``tests/test_qnet.py`` compares them count by count)
-        without the per-call cost of six small tensor operations."""
+        counts ``t``, from a table grown in blocks (:func:`bias_factors`)."""
         need = int(t.max()) + 1
         if need > len(self._step_size):
             size = -(-need // 4096) * 4096
-            tt = torch.arange(size, dtype=torch.float64)
-            b1, b2 = self.betas
-            self._step_size = (self.lr / (1.0 - b1**tt)).to(torch.float32).numpy()
-            self._bc2_sqrt = torch.sqrt(1.0 - b2**tt).to(torch.float32).numpy()
+            self._step_size, self._bc2_sqrt = bias_factors(self.lr, self.betas, size)
         return self._step_size[t], self._bc2_sqrt[t]
 
     @torch.no_grad()
@@ -323,15 +243,5 @@ class StackedAdam:
         rows = np.flatnonzero(mask)
         f32, g = np.float32, grad.view(n, -1).numpy()
         w1, beta2, c2 = f32(1 - b1), f32(b2), f32(1 - b2)  # lerp weight, b2, 1 - b2
-        if self._sqrt_fn:
-            chunk_in, chunk_out = self._sqrt_v.numpy()
-            _adam_fused(p, g, ea, eas, rows, w1, beta2, c2, step_size, bc2_sqrt, f32(self.eps),
-                        self._v_min, self._sqrt_fn, chunk_in, chunk_out, self._keep)
-            return
-        sqrt_v = self._sqrt_v.numpy()
-        # m_t = b1 m + (1-b1) g, v_t = b2 v + (1-b2) g^2; sqrt_v = v_t
-        _adam_moments(g, ea, eas, rows, w1, beta2, c2, self._v_min, sqrt_v)
-        for lo, hi in row_runs(mask):  # aten's sqrt (MKL's, not IEEE-rounded): keep its bits
-            torch.sqrt(self._sqrt_v[lo:hi], out=self._sqrt_v[lo:hi])
-        # p_t = p - step_size m_t / (sqrt(v_t) / bc2_sqrt + eps)
-        _adam_apply(p, ea, eas, sqrt_v, rows, step_size, bc2_sqrt, f32(self.eps), self._v_min)
+        _adam_fused(p, g, ea, eas, rows, w1, beta2, c2, step_size, bc2_sqrt, f32(self.eps),
+                    self._v_min, self._keep)

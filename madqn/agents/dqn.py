@@ -21,13 +21,37 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
-import torch.nn.functional as F
+from numba import njit
 
 from madqn.agents.adam import StackedAdam
 from madqn.agents.qnet import StackedMLP, row_runs
 from madqn.agents.replay import StackedReplay
 
 LOSSES = ("mse", "huber")
+
+
+@njit(cache=True)
+def td_loss(diff: np.ndarray, ready: np.ndarray, huber: bool) -> float:
+    """Mean over the ``ready`` learners of each one's loss: the batch mean of the squared
+    (or smooth-L1, beta 1) TD error, summed over the heads. diff ``(N, B, H)`` float32;
+    every sum in index order, in float32 as aten's, the mean over learners in float64."""
+    n, rows, heads = diff.shape
+    total, count = 0.0, 0
+    for k in range(n):
+        if not ready[k]:
+            continue
+        per = np.float32(0)
+        for h in range(heads):
+            acc = np.float32(0)
+            for r in range(rows):
+                d = diff[k, r, h]
+                z = abs(d)
+                acc += (np.float32(0.5) * z * z if z < 1 else z - np.float32(0.5)) if huber \
+                    else d * d
+            per += acc / np.float32(rows)
+        total += per
+        count += 1
+    return total / count
 
 
 @dataclass(frozen=True)
@@ -132,16 +156,15 @@ class StackedDQN:
             q_all, inputs = self.net.forward_cache(s, runs=runs)
             out = self._outputs(a)
             q = q_all.gather(2, out)
-            diff = q - y
+            diff = q - y  # element-wise: every op rounds once, on every host alike
             if cfg.loss == "mse":  # Eq. (4): mean squared TD error, summed over the heads
-                per_learner = (diff**2).mean(dim=1).sum(dim=1)
                 d_q = diff * (2.0 / cfg.batch_size)
             else:
-                per_learner = F.smooth_l1_loss(q, y, reduction="none").mean(dim=1).sum(dim=1)
                 d_q = diff.clamp(-1.0, 1.0) / cfg.batch_size
             grad_out = self._grad_out.zero_().scatter_(2, out, d_q)
             self._step(inputs, grad_out, ready, runs)
-        return float(per_learner[torch.from_numpy(ready)].mean())
+        # the loss's reductions in a fixed order (aten's vectorised sums are not)
+        return td_loss(diff.numpy(), ready, cfg.loss == "huber")
 
     def _outputs(self, a: torch.Tensor) -> torch.Tensor:
         """The output each stored action took, ``(N, B, 1)`` (one per step)."""

@@ -3,9 +3,11 @@
 The parameters of all ``N`` learners live in one flat buffer laid out learner by learner:
 ``flat.view(N, P)`` holds learner ``k``'s ``P`` parameters in row ``k``. Each layer is a
 view ``(N, in, out)`` (weights) or ``(N, 1, out)`` (biases) into it, contiguous within a
-learner, so a forward pass is one batched matmul per layer (``torch.baddbmm``) and
-Adam is a handful of element-wise operations over ``(N, P)`` with per-learner factors
-``(N, 1)``. The backward pass is written out (two ``bmm`` per layer, the ReLU mask as
+learner, so a forward pass is one stacked product per layer and Adam is a handful of
+element-wise operations over ``(N, P)`` with per-learner factors ``(N, 1)``. The
+products are the project's own (:mod:`madqn.kernels.gemm`: each output one chain of
+fused multiply-adds in index order, the same bits on every x86-64 host); the backward
+pass is written out (the weight and input gradients per layer, the ReLU mask as
 autograd computes it), so an update needs no autograd graph; activations live in
 buffers allocated once per batch size. Learners share no weights and no gradients:
 learner ``k``'s gradient is computed from its own slice only, and stacking more learners
@@ -21,8 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-# aten's ReLU backward (what autograd runs for nn.ReLU), with an output buffer
-_relu_backward = torch.ops.aten.threshold_backward.grad_input
+from madqn.kernels import gemm
 
 
 class StackedMLP:
@@ -44,6 +45,11 @@ class StackedMLP:
         for fan_in, fan_out in zip(self.sizes[:-1], self.sizes[1:], strict=True):
             self.shapes += [(fan_in, fan_out), (1, fan_out)]
         self.per_learner = sum(a * b for a, b in self.shapes)
+        offsets = np.cumsum([0] + [a * b for a, b in self.shapes])
+        self._offsets = [(int(offsets[i]), int(offsets[i + 1]))  # (weights, bias) per layer
+                         for i in range(0, len(self.shapes), 2)]
+        # W transposed, per layer but the first: the input gradient's lanes read rows of it
+        self._wt = [np.empty((b, a), np.float32) for a, b in self.shapes[::2]]
         self.numel = n * self.per_learner
         self.flat = torch.empty(self.numel)
         self.params = self.views(self.flat)
@@ -98,19 +104,19 @@ class StackedMLP:
 
         Outputs and inputs are buffers reused by the next call with the same ``tag``.
         """
-        ps = self.params if flat is None else self.views(flat)
+        params = (self.flat if flat is None else flat).numpy()
         bufs = self._buffer(tag, x.shape[1])
         runs = [(0, self.n)] if runs is None else runs
         inputs = []
         n_layers = len(bufs)
         for i, out in enumerate(bufs):
             inputs.append(x)
-            w, b = ps[2 * i], ps[2 * i + 1]
+            w_off, b_off = self._offsets[i]
+            xa, oa = _f32(x), out.numpy()
             # a slice of the batch computes each learner's product exactly as the whole
             for lo, hi in runs:
-                torch.baddbmm(b[lo:hi], x[lo:hi], w[lo:hi], out=out[lo:hi])
-                if i < n_layers - 1:
-                    torch.relu_(out[lo:hi])
+                gemm.forward(params, self.per_learner, w_off, b_off, xa, oa, lo, hi,
+                             i < n_layers - 1)
             x = out
         return x, inputs
 
@@ -123,24 +129,27 @@ class StackedMLP:
         inputs: from :meth:`forward_cache`; grad_out: ``(N, B, out)``; ``runs`` as in
         :meth:`forward` (the gradient rows of the other learners keep what they held).
         """
-        grads = self.views(grad_flat)
+        grads, params = grad_flat.numpy(), self.flat.numpy()
         bufs = self._buffer("backward", grad_out.shape[1])
         runs = [(0, self.n)] if runs is None else runs
+        per = self.per_learner
         for lo, hi in runs:
-            dz = grad_out[lo:hi]  # dL/dz_last = dL/dQ (no ReLU on the output)
+            dz = _f32(grad_out)  # dL/dz_last = dL/dQ (no ReLU on the output)
             for i in reversed(range(len(inputs))):
-                x = inputs[i][lo:hi]  # x_i, layer i's input: z_i = x_i W_i + b_i
-                # dL/dW_i = x_i^T dL/dz_i (the matmul sums over the batch)
-                torch.bmm(x.transpose(1, 2), dz, out=grads[2 * i][lo:hi])
-                # dL/db_i = sum_batch dL/dz_i
-                torch.sum(dz, dim=1, keepdim=True, out=grads[2 * i + 1][lo:hi])
+                x = _f32(inputs[i])  # x_i, layer i's input: z_i = x_i W_i + b_i
+                w_off, b_off = self._offsets[i]
+                # dL/dW_i = x_i^T dL/dz_i, dL/db_i = sum_batch dL/dz_i
+                gemm.grad_params(x, dz, grads, per, w_off, b_off, lo, hi)
                 if i > 0:
-                    # the input of layer i is relu(z_{i-1}); its positive part passes gradient
-                    d_in = bufs[i - 1][lo:hi]
-                    # dL/dx_i = dL/dz_i W_i^T
-                    torch.bmm(dz, self.params[2 * i][lo:hi].transpose(1, 2), out=d_in)
-                    # dL/dz_{i-1} = dL/dx_i * 1[x_i > 0]
-                    dz = _relu_backward(d_in, x, 0, grad_input=d_in)
+                    # dL/dz_{i-1} = dL/dz_i W_i^T where layer i's input relu(z_{i-1}) > 0
+                    d_in = bufs[i - 1].numpy()
+                    gemm.grad_input(dz, params, per, w_off, x, d_in, self._wt[i], lo, hi)
+                    dz = d_in
+
+
+def _f32(t: torch.Tensor) -> np.ndarray:
+    """A float32 tensor as a C-contiguous array (shared memory where it already is one)."""
+    return np.ascontiguousarray(t.numpy(), dtype=np.float32)
 
 
 def flop_per_update(sizes: Sequence[int], batch: int) -> int:
