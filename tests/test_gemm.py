@@ -37,7 +37,7 @@ def _w(flat, per, n, n_in, n_out, w_off=0):
     return flat[n * per + w_off:n * per + w_off + n_in * n_out].reshape(n_in, n_out)
 
 
-SHAPES = [(2, 7, 5, 9), (1, 4, 8, 16), (2, 9, 13, 3), (1, 1, 1, 1)]
+SHAPES = [(2, 7, 5, 9), (1, 4, 8, 16), (2, 9, 13, 3), (1, 1, 1, 1), (1, 12, 11, 21)]
 
 
 @pytest.mark.parametrize("n, rows, n_in, n_out", SHAPES)
@@ -65,7 +65,7 @@ def test_grad_params_is_the_fma_chain_over_the_batch(n, rows, n_in, n_out):
     dz = rng.standard_normal((n, rows, n_out)).astype(np.float32)
     grad = np.full(n * per, 7.0, np.float32)
     b_off = n_in * n_out
-    gemm.grad_params(x, dz, grad, per, 0, b_off, 0, n)
+    gemm.grad_params(x, dz, grad, per, 0, b_off, 0, n, np.empty((n_in, rows), np.float32))
     for k in range(n):
         gw = _w(grad, per, k, n_in, n_out)
         for i in range(n_in):

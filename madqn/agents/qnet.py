@@ -48,8 +48,7 @@ class StackedMLP:
         offsets = np.cumsum([0] + [a * b for a, b in self.shapes])
         self._offsets = [(int(offsets[i]), int(offsets[i + 1]))  # (weights, bias) per layer
                          for i in range(0, len(self.shapes), 2)]
-        # W transposed, per layer but the first: the input gradient's lanes read rows of it
-        self._wt = [np.empty((b, a), np.float32) for a, b in self.shapes[::2]]
+        self._scratches: dict[tuple, np.ndarray] = {}  # transposes for the backward pass
         self.numel = n * self.per_learner
         self.flat = torch.empty(self.numel)
         self.params = self.views(self.flat)
@@ -81,6 +80,12 @@ class StackedMLP:
         if key not in self._buffers:  # zeros: rows of learners left out stay finite
             self._buffers[key] = [torch.zeros(self.n, batch, b) for a, b in self.shapes[::2]]
         return self._buffers[key]
+
+    def _scratch(self, key: tuple, shape: tuple[int, int]) -> np.ndarray:
+        """A float32 scratch array ``shape`` for one use (``key``), made once."""
+        if key not in self._scratches:
+            self._scratches[key] = np.empty(shape, np.float32)
+        return self._scratches[key]
 
     @torch.no_grad()
     def forward(self, x: torch.Tensor, flat: torch.Tensor | None = None,
@@ -139,11 +144,13 @@ class StackedMLP:
                 x = _f32(inputs[i])  # x_i, layer i's input: z_i = x_i W_i + b_i
                 w_off, b_off = self._offsets[i]
                 # dL/dW_i = x_i^T dL/dz_i, dL/db_i = sum_batch dL/dz_i
-                gemm.grad_params(x, dz, grads, per, w_off, b_off, lo, hi)
+                gemm.grad_params(x, dz, grads, per, w_off, b_off, lo, hi,
+                                 self._scratch(("xt", i, x.shape[1]), (x.shape[2], x.shape[1])))
                 if i > 0:
                     # dL/dz_{i-1} = dL/dz_i W_i^T where layer i's input relu(z_{i-1}) > 0
                     d_in = bufs[i - 1].numpy()
-                    gemm.grad_input(dz, params, per, w_off, x, d_in, self._wt[i], lo, hi)
+                    gemm.grad_input(dz, params, per, w_off, x, d_in,
+                                    self._scratch(("wt", i), self.shapes[2 * i][::-1]), lo, hi)
                     dz = d_in
 
 

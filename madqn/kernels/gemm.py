@@ -13,8 +13,11 @@ through :func:`fma32`, one rounding per step:
 * input gradient, ``dx[r, k] = sum_j dz[r, j] W[k, j]``: start at 0, ``j = 0, 1, ...``,
   then zero where the layer's input ``x[r, k] <= 0`` (aten's ``threshold_backward``).
 
-Rows of outputs are blocked by four so one weight load serves four outputs, and leftover
-rows take the same chain one by one: the blocking changes no output's order. numba compiles
+Register blocking: four rows of outputs at a time, so one weight load serves four outputs,
+and four steps of each reduction per pass over the outputs (``fma(x3, w3, fma(x2, w2,
+fma(x1, w1, fma(x0, w0, acc))))``), so an output is loaded and stored once per four FMAs;
+leftover rows and steps take the same chain one at a time. The blocking changes no
+output's order. numba compiles
 these without fastmath (no contraction, no reassociation); ``llvm.fma`` is the FMA
 instruction on x86-64-v3 and a correctly rounded ``fmaf`` call below it, so the bits are
 the same at every vector width and on every x86-64 host.
@@ -51,82 +54,112 @@ def _relu_rows(out, n, r0, r1):
 
 
 @njit(cache=True)
+def _fma_rows(o, xr, w, k0, k1, n_out):
+    """``o[j] = chain over k0 <= k < k1 of fma(xr[k], w[k], .)`` for one output row ``o``;
+    ``w[k]`` is row k of the weights (a view), four steps per pass."""
+    k = k0
+    while k + 4 <= k1:
+        wa, wb, wc, wd = w[k], w[k + 1], w[k + 2], w[k + 3]
+        a0, a1, a2, a3 = xr[k], xr[k + 1], xr[k + 2], xr[k + 3]
+        for j in range(n_out):
+            o[j] = fma32(a3, wd[j], fma32(a2, wc[j], fma32(a1, wb[j], fma32(a0, wa[j], o[j]))))
+        k += 4
+    while k < k1:
+        wa, a0 = w[k], xr[k]
+        for j in range(n_out):
+            o[j] = fma32(a0, wa[j], o[j])
+        k += 1
+
+
+@njit(cache=True)
+def _fma_block(o0, o1, o2, o3, xa, xb, xc, xd, w, k1, n_out):
+    """Four output rows at once, the chain over ``0 <= k < k1`` (see :func:`_fma_rows`)."""
+    k = 0
+    while k + 4 <= k1:
+        wa, wb, wc, wd = w[k], w[k + 1], w[k + 2], w[k + 3]
+        a0, a1, a2, a3 = xa[k], xa[k + 1], xa[k + 2], xa[k + 3]
+        b0, b1, b2, b3 = xb[k], xb[k + 1], xb[k + 2], xb[k + 3]
+        c0, c1, c2, c3 = xc[k], xc[k + 1], xc[k + 2], xc[k + 3]
+        d0, d1, d2, d3 = xd[k], xd[k + 1], xd[k + 2], xd[k + 3]
+        for j in range(n_out):
+            p, q, s, t = wa[j], wb[j], wc[j], wd[j]
+            o0[j] = fma32(a3, t, fma32(a2, s, fma32(a1, q, fma32(a0, p, o0[j]))))
+            o1[j] = fma32(b3, t, fma32(b2, s, fma32(b1, q, fma32(b0, p, o1[j]))))
+            o2[j] = fma32(c3, t, fma32(c2, s, fma32(c1, q, fma32(c0, p, o2[j]))))
+            o3[j] = fma32(d3, t, fma32(d2, s, fma32(d1, q, fma32(d0, p, o3[j]))))
+        k += 4
+    while k < k1:
+        wa, a0, b0, c0, d0 = w[k], xa[k], xb[k], xc[k], xd[k]
+        for j in range(n_out):
+            p = wa[j]
+            o0[j] = fma32(a0, p, o0[j])
+            o1[j] = fma32(b0, p, o1[j])
+            o2[j] = fma32(c0, p, o2[j])
+            o3[j] = fma32(d0, p, o3[j])
+        k += 1
+
+
+@njit(cache=True)
+def _chains(o, x, w):
+    """``o[r, j] = chain over k of fma(x[r, k], w[k, j], .)`` from 0, for every row ``r``:
+    o ``(R, J)``, x ``(R, K)``, w ``(K, J)`` float32 (views; rows contiguous)."""
+    rows, n_red, n_out = x.shape[0], x.shape[1], o.shape[1]
+    o[:] = 0
+    r = 0
+    # row views, not one array's rows: LLVM vectorises over j only when it can tell the
+    # rows apart (a runtime check), not offsets into one array
+    while r + ROWS <= rows:
+        _fma_block(o[r], o[r + 1], o[r + 2], o[r + 3], x[r], x[r + 1], x[r + 2], x[r + 3],
+                   w, n_red, n_out)
+        r += ROWS
+    for rr in range(r, rows):  # leftover rows: the same chain, one row at a time
+        _fma_rows(o[rr], x[rr], w, 0, n_red, n_out)
+
+
+@njit(cache=True)
+def _relu_rows(out, n, r0, r1):
+    for r in range(r0, r1):
+        for j in range(out.shape[2]):
+            if out[n, r, j] < 0:  # -0.0 and NaN pass, as max(x, 0) lets NaN through
+                out[n, r, j] = 0
+
+
+@njit(cache=True)
 def forward(flat, per, w_off, b_off, x, out, lo, hi, relu):
     """``out[n] = x[n] W_n + b_n`` (then ReLU if ``relu``) for learners ``lo <= n < hi``.
 
     flat: ``(N * per,)`` float32 parameters; x ``(N, B, in)``, out ``(N, B, out)`` float32,
     C-contiguous.
     """
-    n_in, n_out, rows = x.shape[2], out.shape[2], x.shape[1]
+    n_in, n_out = x.shape[2], out.shape[2]
     for n in range(lo, hi):
         w0, b0 = n * per + w_off, n * per + b_off
+        w = flat[w0:w0 + n_in * n_out].reshape(n_in, n_out)
+        _chains(out[n], x[n], w)
         bias = flat[b0:b0 + n_out]
-        r = 0
-        # row views, not one array's rows: LLVM vectorises over j only when it can tell
-        # the four rows apart (a runtime check), not four offsets into one array
-        while r + ROWS <= rows:
-            o0, o1, o2, o3 = out[n, r], out[n, r + 1], out[n, r + 2], out[n, r + 3]
-            o0[:] = 0
-            o1[:] = 0
-            o2[:] = 0
-            o3[:] = 0
-            for k in range(n_in):
-                x0, x1, x2, x3 = x[n, r, k], x[n, r + 1, k], x[n, r + 2, k], x[n, r + 3, k]
-                wk = flat[w0 + k * n_out:w0 + (k + 1) * n_out]
-                for j in range(n_out):
-                    w = wk[j]
-                    o0[j] = fma32(x0, w, o0[j])
-                    o1[j] = fma32(x1, w, o1[j])
-                    o2[j] = fma32(x2, w, o2[j])
-                    o3[j] = fma32(x3, w, o3[j])
-            r += ROWS
-        for rr in range(r, rows):  # leftover rows: the same chain, one row at a time
-            o0 = out[n, rr]
-            o0[:] = 0
-            for k in range(n_in):
-                xk, wk = x[n, rr, k], flat[w0 + k * n_out:w0 + (k + 1) * n_out]
-                for j in range(n_out):
-                    o0[j] = fma32(xk, wk[j], o0[j])
-        for rr in range(rows):  # the bias last, as a GEMM adds its C
-            o0 = out[n, rr]
+        for r in range(x.shape[1]):  # the bias last, as a GEMM adds its C
+            o = out[n, r]
             for j in range(n_out):
-                o0[j] += bias[j]
+                o[j] += bias[j]
         if relu:
-            _relu_rows(out, n, 0, rows)
+            _relu_rows(out, n, 0, x.shape[1])
 
 
 @njit(cache=True)
-def grad_params(x, dz, grad, per, w_off, b_off, lo, hi):
+def grad_params(x, dz, grad, per, w_off, b_off, lo, hi, xt):
     """``dW_n = x[n]^T dz[n]`` and ``db_n = sum_r dz[n, r]`` into ``grad`` ``(N * per,)``.
 
-    x ``(N, B, in)``, dz ``(N, B, out)`` float32, C-contiguous; learners ``lo <= n < hi``.
+    x ``(N, B, in)``, dz ``(N, B, out)`` float32, C-contiguous; learners ``lo <= n < hi``;
+    xt ``(in, B)`` float32 scratch (``x[n]`` transposed: the chains over the batch read
+    rows of it).
     """
     n_in, n_out, rows = x.shape[2], dz.shape[2], x.shape[1]
     for n in range(lo, hi):
         w0, b0 = n * per + w_off, n * per + b_off
-        k = 0
-        while k + ROWS <= n_in:
-            g = grad[w0 + k * n_out:w0 + (k + ROWS) * n_out]
-            g0, g1, g2, g3 = (g[:n_out], g[n_out:2 * n_out], g[2 * n_out:3 * n_out],
-                              g[3 * n_out:])
-            g[:] = 0
-            for r in range(rows):
-                x0, x1, x2, x3 = x[n, r, k], x[n, r, k + 1], x[n, r, k + 2], x[n, r, k + 3]
-                d = dz[n, r]
-                for j in range(n_out):
-                    dj = d[j]
-                    g0[j] = fma32(x0, dj, g0[j])
-                    g1[j] = fma32(x1, dj, g1[j])
-                    g2[j] = fma32(x2, dj, g2[j])
-                    g3[j] = fma32(x3, dj, g3[j])
-            k += ROWS
-        for kk in range(k, n_in):
-            g0 = grad[w0 + kk * n_out:w0 + (kk + 1) * n_out]
-            g0[:] = 0
-            for r in range(rows):
-                xk, d = x[n, r, kk], dz[n, r]
-                for j in range(n_out):
-                    g0[j] = fma32(xk, d[j], g0[j])
+        for r in range(rows):
+            for k in range(n_in):
+                xt[k, r] = x[n, r, k]
+        _chains(grad[w0:w0 + n_in * n_out].reshape(n_in, n_out), xt, dz[n])
         gb = grad[b0:b0 + n_out]
         gb[:] = 0
         for r in range(rows):
@@ -148,30 +181,7 @@ def grad_input(dz, flat, per, w_off, x, d_in, wt, lo, hi):
         for k in range(n_in):
             for j in range(n_out):
                 wt[j, k] = flat[w0 + k * n_out + j]
-        r = 0
-        while r + ROWS <= rows:
-            o0, o1, o2, o3 = d_in[n, r], d_in[n, r + 1], d_in[n, r + 2], d_in[n, r + 3]
-            o0[:] = 0
-            o1[:] = 0
-            o2[:] = 0
-            o3[:] = 0
-            for j in range(n_out):
-                d0, d1, d2, d3 = dz[n, r, j], dz[n, r + 1, j], dz[n, r + 2, j], dz[n, r + 3, j]
-                wj = wt[j]
-                for k in range(n_in):
-                    w = wj[k]
-                    o0[k] = fma32(d0, w, o0[k])
-                    o1[k] = fma32(d1, w, o1[k])
-                    o2[k] = fma32(d2, w, o2[k])
-                    o3[k] = fma32(d3, w, o3[k])
-            r += ROWS
-        for rr in range(r, rows):
-            o0 = d_in[n, rr]
-            o0[:] = 0
-            for j in range(n_out):
-                d, wj = dz[n, rr, j], wt[j]
-                for k in range(n_in):
-                    o0[k] = fma32(d, wj[k], o0[k])
+        _chains(d_in[n], dz[n], wt)
         for rr in range(rows):  # the ReLU's gradient: none where its output was <= 0
             xr, o0 = x[n, rr], d_in[n, rr]
             for k in range(n_in):
