@@ -18,8 +18,9 @@ def fmaf(a, b, c) -> np.float32:
     return np.float32(LIBM.fmaf(float(a), float(b), float(c)))
 
 
-def _chain(pairs, start=np.float32(0)) -> np.float32:
-    acc = np.float32(start)
+def _chain(pairs) -> np.float32:
+    """fmaf(a, b, acc) over the pairs in order, from 0."""
+    acc = np.float32(0)
     for a, b in pairs:
         acc = fmaf(a, b, acc)
     return acc
