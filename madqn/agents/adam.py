@@ -157,8 +157,8 @@ def _skip_sqrt_below(beta2: float, eps: float) -> np.float32:
     ``sqrt(v) / sqrt(1 - beta2^t) + eps`` rounds to ``eps`` exactly whenever the quotient
     (at most ``sqrt(FLT_MIN) / sqrt(1 - beta2)``, with a margin for the rounding of the
     sqrt and the quotient) is under half a unit in the last place of ``eps``; then the
-    fused step takes ``eps`` for those elements (and for ``v = 0``, whose root MKL also
-    computes slowly) without their roots and gives the same bits.
+    fused step takes ``eps`` for those elements (and for ``v = 0``) without their roots
+    and gives the same bits.
     """
     tiny = np.finfo(np.float32).tiny
     eps32 = np.float32(eps)
