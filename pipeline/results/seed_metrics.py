@@ -7,6 +7,8 @@ aggregate them over seeds.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
@@ -202,8 +204,16 @@ def error_slope_per_seed(episodes: pd.DataFrame) -> pd.Series:
     for seed, group in episodes.sort_values("episode").groupby("seed"):
         x = group["episode"].to_numpy(dtype=float)
         y = group[EPISODE_ERROR].to_numpy(dtype=float)
-        out[seed] = float(np.polyfit(x, y, 1)[0]) if x.size >= 2 else np.nan
+        out[seed] = _slope(x, y) if x.size >= 2 else np.nan
     return pd.Series(out, dtype=float)
+
+
+def _slope(x: np.ndarray, y: np.ndarray) -> float:
+    """Least-squares slope in closed form from correctly rounded sums (``math.fsum``), so
+    the same bits on every host (``np.polyfit`` goes through the host's LAPACK)."""
+    xm, ym = math.fsum(x) / x.size, math.fsum(y) / y.size
+    dx = x - xm
+    return math.fsum(dx * (y - ym)) / math.fsum(dx * dx)
 
 
 def lead_in_steps_per_seed(steps: pd.DataFrame) -> pd.Series:
