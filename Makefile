@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: setup lock test check lint figures sweep record clean-cache bench slurm-up slurm-down slurm-status cert robustness
+.PHONY: setup lock test check lint figures sweep record clean-cache bench slurm-up slurm-down slurm-status cert robustness consistent
 
 # Multirun targets (sweep, robustness) take a Hydra launcher: joblib (this machine) or slurm
 # (a cluster, one job per point), e.g. make sweep LAUNCHER=slurm
@@ -80,6 +80,28 @@ robustness: $(STAMP)
 	  jobs=1 robustness.point=$$($(BIN)/python -m pipeline.results.robustness_map \
 	  profile=$(ROBUSTNESS_PROFILE)) $(launcher_overrides)
 	$(BIN)/python -m pipeline stage=robustness profile=$(ROBUSTNESS_PROFILE)
+
+# the consistent twins (docs/pipeline.md): each wave's design points as a Hydra multirun
+# (KMOC only; a wave's points come from the cached wave before it) until the match stops,
+# then the members' claim stages as a multirun (+member=<id>, conf/member/ written by the
+# match), then one collecting run that writes figures/consistent.*, fig_consistent and
+# data/results/members/. Cached per point and member: a killed run resumes.
+CONSISTENT_PROFILE ?= paper
+hm_args = profile=$(CONSISTENT_PROFILE) $(EXTRA)
+hm_launcher = hydra/launcher=$(LAUNCHER) $(launcher_defaults_$(LAUNCHER)) $(LAUNCHER_ARGS)
+consistent: $(STAMP)
+	@set -e; w=1; while :; do \
+	  points=$$($(BIN)/python -m pipeline.results.consistent_match wave $$w $(hm_args)); \
+	  [ -n "$$points" ] || break; \
+	  $(slurm_env) $(BIN)/python -m pipeline -m stage=consistent $(hm_args) jobs=1 \
+	    consistent.wave=$$w consistent.index=$$points $(hm_launcher); \
+	  w=$$((w + 1)); \
+	done; \
+	members=$$($(BIN)/python -m pipeline.results.consistent_match members $(hm_args)); \
+	if [ -n "$$members" ]; then \
+	  $(slurm_env) $(BIN)/python -m pipeline -m stage=consistent $(hm_args) \
+	    +member=$$members $(hm_launcher); fi; \
+	$(BIN)/python -m pipeline stage=consistent $(hm_args)
 
 # serve the twin over TCP, run the hardware stages against it, write data/recorded/
 record: $(STAMP)

@@ -14,6 +14,7 @@ defaults:
   - shield: paper
   - source: sim
   - robustness: default
+  - consistent: default
   - _self_
   - profile: paper   # paper | smoke (tiny sizes for tests); applied after this file
   - override hydra/job_logging: stdout

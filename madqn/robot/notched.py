@@ -22,7 +22,7 @@ import numpy as np
 
 from madqn.plant import DT_S, Plant, PlantState
 from madqn.robot.chain import Chain, motor_pulls
-from madqn.robot.effects import Tracker
+from madqn.robot.effects import ActuationDelay, EffectsConfig, Tracker
 from madqn.robot.scene import Scene
 
 
@@ -67,7 +67,7 @@ class NitinolPlant(Plant):
                  beta: float = 0.1, robot_g: float = 9.0, k_cable_N_per_mm: float = 100.0,
                  pretension_N: float = 0.5, noise_mm: float = 0.1,
                  stop_deg: float | None = None, dt_s: float = DT_S,
-                 cable_travel_mm: float = 2.8):
+                 cable_travel_mm: float = 2.8, latency_ms: float = 0.0):
         # travel (assumption): a cable crosses the n/4 notches cut on its side at the arm
         # r + y_na = 1.70 mm; closing them to their 18.6 deg stop takes 4 x 2 x 1.70 x
         # sin(9.3 deg) = 2.2 mm, plus what its tension spends closing the other axis's
@@ -103,6 +103,8 @@ class NitinolPlant(Plant):
         self.scene = Scene("free", payload_g, payload_from_s, gravity)
         self.n, self.disk_g = n, robot_g / n
         self.tracker = Tracker(noise_mm, 0.0, 0.0)
+        # the lab's loop latency (docs/models.md, "The loop latency"), as the twin's
+        self.delay = ActuationDelay(EffectsConfig(latency_ms=latency_ms).latency_periods(dt_s))
         self.xi = np.zeros(n)
 
     def _bounds(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -134,11 +136,12 @@ class NitinolPlant(Plant):
     def _reset_model(self, rng: np.random.Generator) -> None:
         self.chain.reset()
         self.tracker.reset(rng)
+        self.delay.reset(np.zeros(2))
         self.xi = np.zeros(self.n)
 
     def _solve(self, q_mm: np.ndarray) -> PlantState:
         forces, _ = self.scene.loads(self.t_s, self.n, self.disk_g)
-        u = motor_pulls(q_mm)
+        u = motor_pulls(self.delay(q_mm))
         k, th0, xi = self._branches(self.chain.theta)
         seen: list[tuple[np.ndarray, np.ndarray]] = []
         frozen = np.zeros(self.n, dtype=bool)

@@ -15,6 +15,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 from hydra.core.config_store import ConfigStore
 
+from madqn import history_match
 from madqn.run import STACK_SLOTS
 from madqn.shield import ShieldConfig
 from madqn.task import TaskConfig
@@ -250,6 +251,25 @@ class RobustnessConf:
 
 
 @dataclass
+class ConsistentConf:
+    """The history match and its members (conf/consistent/default.yaml, readings item 21)."""
+
+    wave: int | None = None  # a design point's wave (1-based), with index; None: no point
+    index: int | None = None
+    member: str | None = None  # a member run (conf/member/<id>.yaml sets it)
+    points_per_wave: int = 100
+    max_waves: int = history_match.MAX_WAVES
+    keep_stop: float = history_match.KEEP_STOP
+    members: int = 8
+    design_seed: int = 0
+    method: str = "sobol"
+    observations: str = "data/paper/observations.yaml"
+    members_out: str = "data/results/members"  # each member's per-seed values (publish)
+    member_conf: str = "conf/member"  # each member's override file (publish)
+    inputs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
 class Config:
     stage: StageConf = field(default_factory=StageConf)
     robot: RobotConf = field(default_factory=RobotConf)
@@ -282,6 +302,7 @@ class Config:
     shield_sweep: ShieldSweepConf = field(default_factory=ShieldSweepConf)
     figures: FiguresConf = field(default_factory=FiguresConf)
     robustness: RobustnessConf = field(default_factory=RobustnessConf)
+    consistent: ConsistentConf = field(default_factory=ConsistentConf)
 
 
 def register() -> None:

@@ -78,6 +78,9 @@ STAGES: dict[str, Stage] = {s.name: s for s in (
     # reruns the claims' stages at each end of each assumption's range (docs/models.md)
     Stage("robustness", "the robustness map: which claims hold under which assumptions",
           data=False, robot=None),
+    # KMOC-only design points of the history match, then the claims on each member
+    Stage("consistent", "the consistent twins: a history match on KMOC's reported RMS",
+          data=False, robot=None),
 )}
 
 STAGE_NAMES: tuple[str, ...] = tuple(STAGES)

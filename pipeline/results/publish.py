@@ -22,6 +22,7 @@ from pipeline.stages.common import StageContext
 CONFIG = ("source", "seeds", "seed")
 PAPER_FILES = ("data/paper/reported.yaml", "data/paper/deviations.yaml",
                "data/paper/claims.yaml")
+MEMBERS_DIR = "data/results/members"  # the consistent twins' per-seed values (stage consistent)
 
 
 def upstream(cfg) -> list[str]:
@@ -31,7 +32,7 @@ def upstream(cfg) -> list[str]:
 def key_extra(cfg) -> dict:
     """Figure code, the paper's numbers and (recorded) the input files also key the output."""
     h = hashlib.sha256()
-    files = [ROOT / f for f in PAPER_FILES]
+    files = [ROOT / f for f in PAPER_FILES] + sorted((ROOT / MEMBERS_DIR).glob("*.csv"))
     if cfg.source.kind == "recorded":
         files += sorted(Path(cfg.source.dir).glob("*.mcap"))
     for f in files:
@@ -39,7 +40,7 @@ def key_extra(cfg) -> dict:
             h.update(f.name.encode() + f.read_bytes())
     code = source_fingerprint(("pipeline/figures", *(f"pipeline/results/{m}.py" for m in (
         "paper", "claims", "claim_checks", "verdict", "seed_metrics", "tables", "stage_frames",
-        "publish", "provenance", "rederive", "margins"))))
+        "publish", "provenance", "rederive", "margins", "consistent"))))
     return {"inputs": h.hexdigest()[:16], "figure_code": code}
 
 
@@ -52,13 +53,15 @@ def load(ctx: StageContext) -> dict[str, Summary]:
 def tables(ctx: StageContext, summaries: dict[str, Summary]) -> list[Path]:
     """Write results.csv/.md/.tex into the stage's workdir."""
     from pipeline.results import claims as claims_mod
-    from pipeline.results import paper, rederive, tables
+    from pipeline.results import consistent, paper, rederive, tables
 
     reported = paper.load_reported(ROOT / PAPER_FILES[0])
     values = paper.per_seed_values(summaries, reported)
     rows = paper.rows_from_per_seed(values)
     found = claims_mod.claim_records(summaries, rows)
-    return list(tables.write_tables(rows, claims_mod.claims_frame(found), ctx.workdir,
+    # the verdict over the consistent twins beside each row (readings item 21)
+    rows, claims = consistent.extend(rows, claims_mod.claims_frame(found), ROOT / MEMBERS_DIR)
+    return list(tables.write_tables(rows, claims, ctx.workdir,
                                     rederive.per_seed_table(values, found)) or [])
 
 

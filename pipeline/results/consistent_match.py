@@ -1,0 +1,267 @@
+"""The history match of the twin on KMOC's reported RMS (docs/readings.md item 21).
+
+The inputs and their ranges come from ``conf/consistent/default.yaml``, the observations
+from ``data/paper/observations.yaml`` alone. A design point ``(wave, index)`` is an
+ordinary cached run of ``stage=consistent`` keyed by its values, which come from the
+design of its wave, which comes from the cached results of the wave before
+(:func:`history`). A member is the configuration with every input set from one point
+not implausible, written as ``conf/member/<id>.yaml``.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from madqn import history_match as hm
+from pipeline.engine.cache import ROOT
+
+
+def inputs(cfg: DictConfig) -> list[hm.Input]:
+    """The match's inputs, in the config's order."""
+    out = []
+    for name, spec in cfg.consistent.inputs.items():
+        out.append(hm.Input(str(name), float(spec.low), float(spec.high),
+                            bool(spec.get("log", False)), str(spec.get("unit", "-"))))
+    return out
+
+
+def observations(cfg: DictConfig) -> dict[str, Any]:
+    """The observations' ids, z (k,) and variances var_obs, var_disc (k,), mm and mm^2."""
+    path = Path(cfg.consistent.observations)
+    data = yaml.safe_load((path if path.is_absolute() else ROOT / path).read_text())
+    obs = data["observations"]
+    z = np.array([float(o["z_mm"]) for o in obs])
+    return {"ids": [o["id"] for o in obs], "z": z, "entries": obs,
+            "var_obs": (np.array([float(o["sd_obs_frac"]) for o in obs]) * z) ** 2,
+            "var_disc": (np.array([float(o["sd_disc_frac"]) for o in obs]) * z) ** 2}
+
+
+def settings(cfg: DictConfig, values: dict[str, float]) -> dict[str, Any]:
+    """The config keys and values a point sets (``gravity`` inputs as a vector)."""
+    out: dict[str, Any] = {}
+    for name, spec in cfg.consistent.inputs.items():
+        v = float(values[name])
+        if spec.get("gravity", False):
+            a = math.radians(v)
+            v = [round(math.sin(a), 12), round(math.cos(a), 12), 0.0]
+        for key in spec["keys"]:
+            out[str(key)] = v
+    return out
+
+
+def apply(cfg: DictConfig, values: dict[str, float]) -> DictConfig:
+    """A copy of ``cfg`` with every input set to ``values`` (by name)."""
+    out = copy.deepcopy(cfg)
+    with open_dict(out):
+        for key, v in settings(cfg, values).items():
+            OmegaConf.update(out, key, v, merge=False, force_add=True)
+    return out
+
+
+def evaluate(cfg: DictConfig) -> dict[str, list[float]]:
+    """KMOC's RMS (mm) per observation and seed on ``cfg``: the 3-D step (``kind: kmoc``)
+    on the twin's circle and square under the payload stage's 30 g and on the tube's under
+    the nitinol stage's 10 g, built as those stages build them. No training."""
+    from madqn.plant import make_plant
+    from madqn.run import Condition, run_stacked, run_trajectory
+    from pipeline.results.seed_metrics import track_rms_per_seed
+    from pipeline.stages.common import make_controller, make_plants, path_of, shield_on
+
+    seeds = [int(cfg.seed) + i for i in range(int(cfg.seeds))]
+    n, kmoc = len(seeds), OmegaConf.merge(cfg.baseline_kmoc, {"kind": "kmoc"})
+    tube_params = OmegaConf.to_container(cfg.nitinol.robot)
+    tube = make_plant("nitinol", **tube_params)
+    geometry = {"length_mm": float(tube.length_mm), "r_mm": float(tube.r_mm)}
+    runs = [(cfg.trajectory.paths, cfg.trajectory.lead_in_steps, None,
+             dict(payload_g=float(cfg.payload.trajectory_payload_g))),
+            (cfg.nitinol.paths, cfg.nitinol.lead_in_steps, geometry,
+             dict(model="nitinol", params=tube_params, payload_g=float(cfg.nitinol.payload_g)))]
+    out = []
+    for paths, lead_in, geom, plants in runs:
+        conds = [Condition(make_plants(cfg, n, **plants), make_controller(kmoc, n, seeds, geom),
+                           path_of(paths[shape]), shield_on(cfg), seeds=seeds)
+                 for shape in ("circle", "square")]
+        for res in run_stacked(run_trajectory, conds, max_slots=int(cfg.stack_slots),
+                               lead_in_steps=int(lead_in)):
+            out.append(track_rms_per_seed(res.steps).sort_index().tolist())
+    ids = observations(cfg)["ids"]
+    return dict(zip(ids, out, strict=True))
+
+
+def point_cfg(cfg: DictConfig, wave: int, index: int) -> DictConfig:
+    """``cfg`` with ``consistent.wave``/``index`` set (the point's stage run)."""
+    out = copy.deepcopy(cfg)
+    with open_dict(out):
+        out.consistent.wave, out.consistent.index, out.consistent.member = wave, index, None
+    return out
+
+
+def _collect_cfg(cfg: DictConfig) -> DictConfig:
+    return point_cfg(cfg, None, None)
+
+
+def history(cfg: DictConfig, until: int | None = None) -> list[hm.Wave]:
+    """The waves through ``until`` (all, to the stop rule, by default), each point's runs
+    read from the cache (computed, in a row, when missing)."""
+    return list(_history(OmegaConf.to_yaml(_collect_cfg(cfg)), until))
+
+
+@functools.lru_cache(maxsize=16)
+def _history(cfg_yaml: str, until: int | None) -> tuple[hm.Wave, ...]:
+    from pipeline.engine.cache import source_fingerprint
+    from pipeline.engine.runner import Resolver
+
+    cfg = OmegaConf.create(cfg_yaml)
+    obs, c, code = observations(cfg), cfg.consistent, source_fingerprint()
+
+    def run_wave(wave: int, unit: np.ndarray):
+        per_obs = []
+        for i in range(len(unit)):
+            entry = Resolver(point_cfg(cfg, wave, i), code=code).ensure("consistent")
+            rms = entry.manifest["meta"]["rms_mm"]
+            per_obs.append([np.asarray(rms[o], float) for o in obs["ids"]])
+        mean = np.array([[r.mean() for r in p] for p in per_obs])
+        var = np.array([[r.var(ddof=1) for r in p] for p in per_obs])
+        return mean, var
+
+    return tuple(hm.waves(run_wave, len(inputs(cfg)), obs["z"], obs["var_obs"],
+                          obs["var_disc"], int(c.points_per_wave), int(cfg.seeds),
+                          seed=int(c.design_seed), max_waves=int(c.max_waves),
+                          keep_stop=float(c.keep_stop), method=str(c.method), until=until))
+
+
+def point_values(cfg: DictConfig, wave: int, index: int) -> dict[str, float]:
+    """The values of design point ``index`` of ``wave`` (from the waves before it)."""
+    c, ins = cfg.consistent, inputs(cfg)
+    if not 1 <= wave <= int(c.max_waves) or not 0 <= index < int(c.points_per_wave):
+        raise ValueError(f"no design point {index} of wave {wave}: waves 1-{c.max_waves}, "
+                         f"points 0-{int(c.points_per_wave) - 1}")
+    box = hm.next_box(history(cfg, wave - 1), len(ins))
+    if box is None:
+        raise ValueError(f"the match stopped before wave {wave}: "
+                         f"{history(cfg, wave - 1)[-1].stop}")
+    unit = hm.design(int(c.points_per_wave), len(ins), int(c.design_seed) + wave, box,
+                     str(c.method))[index]
+    return {inp.name: float(v) for inp, v in zip(ins, hm.to_values(ins, unit)[0], strict=True)}
+
+
+def wave_points(cfg: DictConfig, wave: int) -> list[int]:
+    """The point indices of ``wave`` to run ([] once the match has stopped before it)."""
+    if wave > int(cfg.consistent.max_waves):
+        return []
+    if hm.next_box(history(cfg, wave - 1), len(inputs(cfg))) is None:
+        return []
+    return list(range(int(cfg.consistent.points_per_wave)))
+
+
+def members(cfg: DictConfig) -> list[dict[str, Any]]:
+    """The members: ``consistent.members`` points spread by maximin over the points not
+    implausible of every wave; each ``{id, wave, index, values, unit}``."""
+    waves = history(cfg)
+    ins = inputs(cfg)
+    rows = [(w.number, i, w.unit[i]) for w in waves for i in np.flatnonzero(w.keep)]
+    if not rows:
+        return []
+    unit = np.array([r[2] for r in rows])
+    chosen = hm.maximin(unit, int(cfg.consistent.members))
+    out = []
+    for k, j in enumerate(chosen, start=1):
+        wave, index, u = rows[j]
+        values = hm.to_values(ins, u)[0]
+        out.append({"id": f"m{k:02d}", "wave": int(wave), "index": int(index), "unit": u,
+                    "values": {inp.name: float(v) for inp, v in zip(ins, values, strict=True)}})
+    return out
+
+
+def member_yaml(cfg: DictConfig, member: dict[str, Any]) -> str:
+    """The member's Hydra override file: ``+member=<id>`` sets every input."""
+    tree = OmegaConf.create({"consistent": {"member": member["id"]}})
+    for key, v in settings(cfg, member["values"]).items():
+        OmegaConf.update(tree, key, v, force_add=True)
+    head = (f"# @package _global_\n# Member {member['id']} of the consistent twins, design "
+            f"point {member['index']} of wave {member['wave']} (make consistent; "
+            "docs/readings.md item 21).\n# Written by the match: any stage runs on it with "
+            f"+member={member['id']}.\n")
+    return head + OmegaConf.to_yaml(tree)
+
+
+def member_cfg(cfg: DictConfig, member: dict[str, Any]) -> DictConfig:
+    """``cfg`` as ``+member=<id>`` composes it (the file's tree merged last)."""
+    tree = OmegaConf.create(yaml.safe_load(member_yaml(cfg, member)))
+    out = _collect_cfg(cfg)
+    with open_dict(out):
+        return OmegaConf.merge(out, tree)
+
+
+def write_members(cfg: DictConfig) -> list[str]:
+    """Write every member's override file to ``consistent.member_conf`` (stale ones
+    removed); their ids."""
+    folder = Path(cfg.consistent.member_conf)
+    folder.mkdir(parents=True, exist_ok=True)
+    chosen = members(cfg)
+    for old in folder.glob("m[0-9]*.yaml"):
+        old.unlink()
+    for m in chosen:
+        (folder / f"{m['id']}.yaml").write_text(member_yaml(cfg, m))
+    return [m["id"] for m in chosen]
+
+
+def progress(cfg: DictConfig, wave: int, n_points: int) -> str:
+    """One line on the match before ``wave``: what the wave before kept, what runs next."""
+    done = history(cfg, wave - 1)
+    before = (f"; wave {done[-1].number} kept {int(done[-1].keep.sum())} of "
+              f"{len(done[-1].keep)}" if done else "")
+    if not n_points:
+        return f"consistent: the match stopped after wave {wave - 1}" + (
+            f" ({done[-1].stop})" if done and done[-1].stop else "") + before
+    box = hm.next_box(done, len(inputs(cfg)))
+    return (f"consistent: wave {wave}: {n_points} points in a box of "
+            f"{hm.box_volume(box):.3g} of the prior{before}")
+
+
+def main(argv: list[str]) -> str:
+    """``python -m pipeline.results.consistent_match wave <w> [overrides]`` prints the
+    point indices of wave w comma-separated ('' once stopped); ``members [overrides]``
+    writes conf/member/<id>.yaml and prints the ids."""
+    from hydra import compose, initialize_config_dir
+
+    from pipeline.engine.config import register
+
+    what, rest = argv[0], argv[1:]
+    wave = int(rest.pop(0)) if what == "wave" else None
+    register()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=rest)
+    if what == "wave":
+        points = wave_points(cfg, wave)
+        print(progress(cfg, wave, len(points)), file=sys.stderr)
+        return ",".join(str(i) for i in points)
+    if what == "members":
+        ids = write_members(cfg)
+        print(f"consistent: {len(ids)} members ({', '.join(ids) or 'none'}) written to "
+              f"{cfg.consistent.member_conf}/", file=sys.stderr)
+        return ",".join(ids)
+    raise ValueError(f"unknown command {what!r}; valid: wave, members")
+
+
+if __name__ == "__main__":
+    if not sys.argv[1:] or {"-h", "--help"} & set(sys.argv[1:]):
+        print("usage: python -m pipeline.results.consistent_match wave W [HYDRA_OVERRIDE ...]\n"
+              "       python -m pipeline.results.consistent_match members [HYDRA_OVERRIDE ...]\n\n"
+              "Print wave W's design point indices for consistent.index=... (empty once the\n"
+              "match has stopped), or write conf/member/<id>.yaml and print the member ids\n"
+              "(make consistent uses both; docs/pipeline.md, \"The consistent twins\").")
+        raise SystemExit(0)
+    try:
+        print(main(sys.argv[1:]))
+    except Exception as exc:  # a bad override or a missing wave: the message alone
+        raise SystemExit(f"error: {exc}") from None

@@ -1,0 +1,140 @@
+"""Beyond the paper: the twins the paper's own baseline recognises (readings item 21).
+
+``consistent.wave=<w> consistent.index=<i>`` runs one design point (KMOC alone, the
+point's values, every seed); ``+member=<id>`` (conf/member/<id>.yaml) with this stage
+computes the member's claim stages; neither collects: every point (computing missing
+ones), every member's claims, and writes ``consistent.csv``, ``fig_consistent.{png,pdf}``,
+``consistent.md`` and per member ``members/<id>.csv``, copied out by :func:`publish`.
+`make consistent` runs the waves and members as Hydra multiruns. See
+pipeline/results/consistent_match.py and pipeline/results/consistent.py.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+
+from pipeline.results import consistent_match as cm
+from pipeline.stages.common import StageContext
+
+CONFIG = ("seeds", "seed", "stack_slots", "consistent", "robot", "plant", "effects",
+          "scene.gravity", "baseline_kmoc", "shield", "payload", "trajectory", "nitinol")
+# a member and the collecting run resolve the claim stages from the whole config: their
+# keys (key_extra) key every value they read
+STRICT = False
+
+
+def _role(cfg) -> str:
+    c = cfg.consistent
+    if c.wave is not None or c.index is not None:
+        if c.wave is None or c.index is None:
+            raise ValueError("a design point needs both consistent.wave and consistent.index")
+        return "point"
+    return "member" if c.member else "collect"
+
+
+def upstream(cfg) -> list[str]:
+    return []
+
+
+def _member_keys(cfg) -> dict[str, str]:
+    from pipeline.engine.runner import Resolver
+    from pipeline.results.robustness_map import CLAIM_STAGES
+
+    resolver = Resolver(cfg)
+    return {s: resolver.key(s) for s in CLAIM_STAGES}
+
+
+def key_extra(cfg) -> dict:
+    """A point: its values; a member: its claim stages' keys; the collecting run: every
+    wave's points, every member's stage keys and the code that tabulates them."""
+    from pipeline.engine.cache import source_fingerprint
+
+    role = _role(cfg)
+    if role == "point":
+        return {"values": cm.point_values(cfg, int(cfg.consistent.wave),
+                                          int(cfg.consistent.index))}
+    if role == "member":
+        return {"stages": _member_keys(cfg)}
+    waves = cm.history(cfg)
+    code = source_fingerprint(("madqn/history_match.py", "pipeline/figures/fig_consistent.py", *(
+                                   f"pipeline/results/{m}.py" for m in (
+                                       "consistent", "consistent_match", "paper", "claims",
+                                       "claim_checks", "verdict", "rederive"))))
+    return {"points": [w.unit.round(12).tolist() for w in waves],
+            "observations": cm.observations(cfg)["entries"],
+            "members": {m["id"]: _member_keys(cm.member_cfg(cfg, m)) for m in cm.members(cfg)},
+            "code": code}
+
+
+def _ensure_member(cfg) -> dict:
+    from pipeline.engine.runner import Resolver
+    from pipeline.results.robustness_map import CLAIM_STAGES
+
+    resolver = Resolver(cfg)
+    out = {}
+    for stage in CLAIM_STAGES:
+        resolver.prefetch(stage, int(cfg.jobs))
+        out[stage] = resolver.ensure(stage)
+    return out
+
+
+def compute(ctx: StageContext) -> dict:
+    from pipeline.figures import fig_consistent
+    from pipeline.results import consistent as tables
+    from pipeline.results.stage_frames import from_entry
+
+    cfg = ctx.cfg
+    role = _role(cfg)
+    if role == "point":
+        wave, index = int(cfg.consistent.wave), int(cfg.consistent.index)
+        values = cm.point_values(cfg, wave, index)
+        t0 = time.perf_counter()
+        rms = cm.evaluate(cm.apply(cfg, values))
+        return {"wave": wave, "index": index, "values": values, "rms_mm": rms,
+                "wall_s": round(time.perf_counter() - t0, 2), "files": []}
+    if role == "member":
+        return {"member": cfg.consistent.member, "files": [],
+                "entries": {s: e.key for s, e in _ensure_member(cfg).items()}}
+    waves, chosen = cm.history(cfg), cm.members(cfg)
+    table = tables.design_table(cfg, waves, chosen)
+    table.to_csv(ctx.workdir / "consistent.csv", index=False)
+    member_dir = ctx.workdir / "members"
+    member_dir.mkdir()
+    for m in chosen:
+        summaries = {s: from_entry(e) for s, e in _ensure_member(cm.member_cfg(cfg, m)).items()}
+        tables.member_per_seed(summaries).to_csv(member_dir / f"{m['id']}.csv", index=False)
+        (member_dir / f"{m['id']}.yaml").write_text(cm.member_yaml(cfg, m))
+    tables.member_inputs(cfg, chosen).to_csv(member_dir / "members.csv", index=False)
+    (ctx.workdir / "consistent.md").write_text(tables.reading(cfg, waves, chosen))
+    figures = fig_consistent.make(table, cm.inputs(cfg), ctx.workdir)
+    return {"files": ["consistent.csv", "consistent.md", *(Path(p).name for p in figures)],
+            "members": [m["id"] for m in chosen]}
+
+
+def publish(entry, cfg) -> list[Path]:
+    """Copy the match's files to ``figures.out_dir``, the members' per-seed values and
+    inputs to ``data/results/members/`` and their override files to ``conf/member/``
+    (a point or a member run publishes nothing)."""
+    meta = entry.manifest["meta"]
+    files = meta.get("files", [])
+    if not files:
+        return []
+    out = Path(cfg.figures.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    done = []
+    for name in files:
+        shutil.copy2(entry.path / name, out / name)
+        done.append(out / name)
+    members, conf = Path(cfg.consistent.members_out), Path(cfg.consistent.member_conf)
+    conf.mkdir(parents=True, exist_ok=True)
+    members.mkdir(parents=True, exist_ok=True)
+    for old in members.glob("*.csv"):
+        old.unlink()
+    for src in (entry.path / "members").glob("*.csv"):
+        shutil.copy2(src, members / src.name)
+        done.append(members / src.name)
+    for src in (entry.path / "members").glob("*.yaml"):
+        shutil.copy2(src, conf / src.name)
+    return done

@@ -1,0 +1,177 @@
+"""The history match's pipeline side (readings item 21): the observations file's isolation,
+the inputs' settings, members as override files, the tables' columns, and the stage end
+to end at test sizes, resumed after a kill."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from pipeline.engine.cache import ROOT
+from pipeline.engine.config import register
+from pipeline.results import consistent
+from pipeline.results import consistent_match as cm
+
+OBS = ROOT / "data/paper/observations.yaml"
+
+
+def _cfg(*overrides):
+    register()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        return compose(config_name="config", overrides=["profile=smoke", *overrides])
+
+
+def test_observations_are_the_papers_kmoc_numbers_and_nothing_else():
+    reported = yaml.safe_load((ROOT / "data/paper/reported.yaml").read_text())
+    entries = yaml.safe_load(OBS.read_text())["observations"]
+    assert [e["z_mm"] for e in entries] == [0.68, 0.53, 1.22, 2.14]
+    for e in entries:
+        node = reported
+        for part in e["reported"].split("."):
+            node = node[part]
+        assert node == e["z_mm"] and ".kmoc." in e["reported"]  # KMOC's, not MADQN's
+        assert e["section"] and e["figure"] and e["sd_obs_frac"] > 0 and e["sd_disc_frac"] > 0
+    obs = cm.observations(_cfg())
+    np.testing.assert_allclose(obs["var_obs"], (0.1 * obs["z"]) ** 2)
+    # the match reads this file and no other of the paper's numbers
+    for module in ("pipeline/results/consistent_match.py", "pipeline/results/consistent.py",
+                   "madqn/history_match.py", "pipeline/stages/consistent.py"):
+        text = (ROOT / module).read_text()
+        assert "reported.yaml" not in text and "load_reported" not in text.replace(
+            "paper.load_reported()", "")  # the members' tables, not the match, read it
+        assert "claims.yaml" not in text
+
+
+def test_observations_file_is_the_one_read(tmp_path):
+    data = yaml.safe_load(OBS.read_text())
+    data["observations"][0]["z_mm"] = 9.0
+    path = tmp_path / "obs.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert cm.observations(_cfg(f"consistent.observations={path}"))["z"][0] == 9.0
+
+
+def test_settings_share_one_latency_and_noise_and_turn_gravity_into_a_vector():
+    cfg = _cfg()
+    values = {inp.name: inp.low for inp in cm.inputs(cfg)}
+    values.update(latency_ms=50.0, noise_mm=0.07, gravity_deg=30.0)
+    s = cm.settings(cfg, values)
+    assert s["effects.params.latency_ms"] == s["nitinol.robot.latency_ms"] == 50.0
+    assert s["effects.params.noise_mm"] == s["nitinol.robot.noise_mm"] == 0.07
+    np.testing.assert_allclose(s["scene.gravity"], [0.5, np.sqrt(3) / 2, 0.0])
+    out = cm.apply(cfg, values)
+    assert out.trajectory.paths.infinity.period_s == values["path_period_s"]
+    assert out.baseline_kmoc.z_weight == 0.0 and out.nitinol.robot.k_cable_N_per_mm == 30.0
+    # every input's range is its documented one (log where it spans a decade)
+    ins = {i.name: i for i in cm.inputs(cfg)}
+    assert (ins["k_cable_N_per_mm"].low, ins["k_cable_N_per_mm"].high) == (0.3, 60.0)
+    assert ins["k_cable_N_per_mm"].log and not ins["latency_ms"].log
+    assert (ins["latency_ms"].low, ins["latency_ms"].high) == (0.0, 100.0)
+
+
+def test_the_tube_delays_its_pulls_by_the_loop_latency():
+    from madqn.plant import make_plant
+
+    plain, late = make_plant("nitinol"), make_plant("nitinol", latency_ms=50.0)
+    for p in (plain, late):
+        p.reset(seed=0)
+    a = plain.step(np.array([0.5, 0.0])).true_tip_mm
+    b0 = late.step(np.array([0.5, 0.0])).true_tip_mm
+    b1 = late.step(np.array([0.5, 0.0])).true_tip_mm
+    assert np.linalg.norm(b0 - a) > 0.1  # one period late: still straight
+    np.testing.assert_allclose(b1, a, atol=1e-6)
+
+
+def test_a_member_file_composes_as_the_match_merges_it(tmp_path):
+    cfg = _cfg()
+    ins = cm.inputs(cfg)
+    unit = np.full(len(ins), 0.25)
+    member = {"id": "m01", "wave": 1, "index": 3, "unit": unit,
+              "values": {i.name: float(i.scale(np.array(0.25))) for i in ins}}
+    (tmp_path / "member").mkdir()
+    (tmp_path / "member" / "m01.yaml").write_text(cm.member_yaml(cfg, member))
+    composed = _cfg("+member=m01", f"hydra.searchpath=[file://{tmp_path}]")
+    merged = cm.member_cfg(cfg, member)
+    for key in ("robot", "effects", "scene", "nitinol", "trajectory", "baseline_kmoc",
+                "consistent"):
+        assert OmegaConf.to_container(composed[key]) == OmegaConf.to_container(merged[key])
+    assert composed.consistent.member == "m01"
+    assert composed.robot.params.k_cable_N_per_mm == pytest.approx(ins[4].scale(0.25))
+
+
+def _members(tmp_path, verdict_values):
+    """Two members from the committed per-seed table, the second with the stabilisation
+    episode set to ``verdict_values``."""
+    base = pd.read_csv(ROOT / "data/results/per_seed.csv")
+    claim = "sim_train: MADQN's return stabilises around episodes 60-70"
+    other = base.copy()
+    other.loc[(other["kind"] == "claim") & (other["claim"] == claim), "value"] = verdict_values
+    base.to_csv(tmp_path / "m01.csv", index=False)
+    other.to_csv(tmp_path / "m02.csv", index=False)
+    pd.DataFrame([{"id": "m01", "wave": 1, "index": 0, "noise_mm": 0.05, "unit_noise_mm": 0.0},
+                  {"id": "m02", "wave": 1, "index": 1, "noise_mm": 0.15,
+                   "unit_noise_mm": 0.67}]).to_csv(tmp_path / "members.csv", index=False)
+    return claim
+
+
+def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
+    from pipeline.results import rederive
+
+    rows, claims = rederive.rederive(pd.read_csv(ROOT / "data/results/per_seed.csv"))
+    same_rows, same_claims = consistent.extend(rows, claims, tmp_path)  # no members
+    assert list(same_claims.columns) == list(claims.columns)
+    claim = _members(tmp_path, 65.0)
+    rows2, claims2 = consistent.extend(rows, claims, tmp_path)
+    row = claims2[claims2["claim"] == claim].iloc[0]
+    assert row["verdict"] == "contradicted" and row["verdict_consistent"] == "depends"
+    assert row["consistent_split"].startswith("noise_mm <= 0.1: contradicted, above: holds")
+    judged = claims2[claims2["verdict"].isin(consistent.VERDICTS) & (claims2["claim"] != claim)]
+    assert (judged["verdict_consistent"] == judged["verdict"] + " on every member").all()
+    np.testing.assert_allclose(rows2["consistent_low"], rows2["reproduced"], equal_nan=True)
+    np.testing.assert_allclose(rows2["consistent_high"], rows2["reproduced"], equal_nan=True)
+
+
+def _run(cache, out, obs, *extra, popen=False):
+    cmd = [sys.executable, "-m", "pipeline", "stage=consistent", "profile=smoke",
+           f"cache.dir={cache}", f"figures.out_dir={out}", f"consistent.observations={obs}",
+           f"consistent.members_out={out}/members", f"consistent.member_conf={out}/member",
+           "consistent.points_per_wave=3", *extra]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    if popen:
+        return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=True)
+
+
+def test_stage_end_to_end_resumes_after_a_kill_and_says_when_nothing_is_consistent(tmp_path):
+    data = yaml.safe_load(OBS.read_text())
+    data["observations"][0]["z_mm"] = 500.0  # no twin tracks at half a metre
+    obs = tmp_path / "obs.yaml"
+    obs.write_text(yaml.safe_dump(data))
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    proc = _run(cache, out, obs, popen=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(cache.glob("consistent/*/manifest.json"))) < 1:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = {p.parent.name: p.stat().st_mtime for p in cache.glob("consistent/*/manifest.json")}
+    assert 1 <= len(done) < 4, "killed after its first point"
+    log = _run(cache, out, obs).stdout
+    for key, mtime in done.items():  # the points computed before the kill are reused
+        assert (cache / "consistent" / key / "manifest.json").stat().st_mtime == mtime
+        assert f"cached {key}" in log
+    table = pd.read_csv(out / "consistent.csv")
+    assert len(table) == 3 and (table["wave"] == 1).all() and not table["not_implausible"].any()
+    assert table["I_payload_circle_kmoc"].min() > 3 and (table["member"].isna()).all()
+    md = (out / "consistent.md").read_text()
+    assert "No design point is consistent" in md and "payload_circle_kmoc: smallest I" in md
+    assert (out / "fig_consistent.png").exists() and (out / "fig_consistent.pdf").exists()
+    assert not list((out / "member").glob("*.yaml"))
