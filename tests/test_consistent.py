@@ -175,3 +175,60 @@ def test_stage_end_to_end_resumes_after_a_kill_and_says_when_nothing_is_consiste
     assert "No design point is consistent" in md and "payload_circle_kmoc: smallest I" in md
     assert (out / "fig_consistent.png").exists() and (out / "fig_consistent.pdf").exists()
     assert not list((out / "member").glob("*.yaml"))
+
+
+@pytest.mark.slow
+def test_make_consistent_at_test_sizes_runs_waves_members_and_writes_every_output(tmp_path):
+    """`make consistent` at the smoke sizes: 2 waves of 3 points, 2 members (each point
+    kept: the tolerances are wide, and keep_stop=1 runs the second wave)."""
+    data = yaml.safe_load(OBS.read_text())
+    for o in data["observations"]:
+        o["sd_obs_frac"] = o["sd_disc_frac"] = 100.0
+    obs = tmp_path / "obs.yaml"
+    obs.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    extra = " ".join([f"cache.dir={tmp_path / 'cache'}", f"figures.out_dir={out}",
+                      f"consistent.observations={obs}", f"consistent.members_out={out}/members",
+                      f"consistent.member_conf={tmp_path}/member",
+                      f"hydra.searchpath=[file://{tmp_path}]", "consistent.points_per_wave=3",
+                      "consistent.keep_stop=1.0"])
+    run = subprocess.run(["make", "consistent", "CONSISTENT_PROFILE=smoke", f"EXTRA={extra}"],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    assert "consistent: wave 2: 3 points" in run.stderr
+    table = pd.read_csv(out / "consistent.csv")
+    assert sorted(table["wave"].unique()) == [1, 2] and table["not_implausible"].all()
+    assert sorted(table["member"].dropna()) == ["m01", "m02"]
+    assert {"I_max", "payload_circle_kmoc_sd_mm", "k_cable_N_per_mm"} <= set(table.columns)
+    for m in ("m01", "m02"):
+        assert (tmp_path / "member" / f"{m}.yaml").read_text().startswith("# @package _global_")
+        assert len(pd.read_csv(out / "members" / f"{m}.csv"))
+    from pipeline.results import rederive
+
+    rows, claims = consistent.extend(*rederive.rederive(pd.read_csv(out / "members" / "m01.csv")),
+                                     out / "members")
+    assert claims["verdict_consistent"].str.len().gt(0).any()
+    assert "Fraction of the prior volume left" in (out / "consistent.md").read_text()
+
+
+def test_figure_draws_the_projections_from_the_table_alone(tmp_path):
+    from madqn import history_match as hm
+    from pipeline.figures import fig_consistent
+
+    ins = [hm.Input("a", 0.0, 1.0), hm.Input("b", 0.3, 60.0, log=True), hm.Input("c", 0, 2)]
+    rng = np.random.default_rng(0)
+    table = pd.DataFrame({"a": rng.uniform(0, 1, 40), "b": np.exp(rng.uniform(np.log(0.3),
+                                                                             np.log(60), 40)),
+                          "c": rng.uniform(0, 2, 40)})
+    table["I_max"] = 10 * np.abs(table["a"] - 0.5)
+    table["not_implausible"] = table["I_max"] <= 3
+    low, frac = fig_consistent.profile(table, ins[0])
+    assert low[0] > 3 and low[3] < 1 and frac[0] == 0 and frac[3] == 1
+    files = fig_consistent.make(table, ins, tmp_path)
+    assert sorted(f.suffix for f in files) == [".pdf", ".png"] and all(f.exists() for f in files)
+    assert fig_consistent.make(table.iloc[:0], ins, tmp_path) == []
+
+
+def test_a_point_outside_the_waves_is_refused_by_name():
+    with pytest.raises(ValueError, match="no design point 0 of wave 9"):
+        cm.point_values(_cfg(), 9, 0)

@@ -106,7 +106,8 @@ def compute(ctx: StageContext) -> dict:
         summaries = {s: from_entry(e) for s, e in _ensure_member(cm.member_cfg(cfg, m)).items()}
         tables.member_per_seed(summaries).to_csv(member_dir / f"{m['id']}.csv", index=False)
         (member_dir / f"{m['id']}.yaml").write_text(cm.member_yaml(cfg, m))
-    tables.member_inputs(cfg, chosen).to_csv(member_dir / "members.csv", index=False)
+    if chosen:
+        tables.member_inputs(cfg, chosen).to_csv(member_dir / tables.MEMBERS_FILE, index=False)
     (ctx.workdir / "consistent.md").write_text(tables.reading(cfg, waves, chosen))
     figures = fig_consistent.make(table, cm.inputs(cfg), ctx.workdir)
     return {"files": ["consistent.csv", "consistent.md", *(Path(p).name for p in figures)],
