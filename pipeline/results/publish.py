@@ -22,6 +22,7 @@ from pipeline.results.stage_frames import Summary, from_entry, recorded
 CONFIG = ("source", "seeds", "seed")
 PAPER_FILES = ("data/paper/reported.yaml", "data/paper/deviations.yaml",
                "data/paper/claims.yaml")
+MEMBERS_DIR = "data/results/members"  # the consistent twins' per-seed values (stage consistent)
 
 
 def upstream(cfg) -> list[str]:
@@ -32,7 +33,7 @@ def key_extra(cfg) -> dict:
     """Figure code, the paper's numbers and (recorded) the input files also key the output;
     a one-seed or recorded run also the twin's per-seed values its verdicts borrow."""
     h = hashlib.sha256()
-    files = [ROOT / f for f in PAPER_FILES]
+    files = [ROOT / f for f in PAPER_FILES] + sorted((ROOT / MEMBERS_DIR).glob("*.csv"))
     if cfg.source.kind == "recorded":
         files += sorted(Path(cfg.source.dir).glob("*.mcap"))
     if int(cfg.seeds) == 1 or cfg.source.kind == "recorded":
@@ -43,7 +44,7 @@ def key_extra(cfg) -> dict:
     code = source_fingerprint(("pipeline/figures", *(f"pipeline/results/{m}.py" for m in (
         "paper", "claims", "claim_checks", "claim_outcome", "claim_training",
         "claim_tracking", "verdict", "seed_metrics", "tables", "stage_frames",
-        "publish", "provenance", "rederive", "margins", "one_run"))))
+        "publish", "provenance", "rederive", "margins", "one_run", "consistent"))))
     return {"inputs": h.hexdigest()[:16], "figure_code": code}
 
 
@@ -56,7 +57,7 @@ def load(ctx: StageContext) -> dict[str, Summary]:
 def tables(ctx: StageContext, summaries: dict[str, Summary]) -> list[Path]:
     """Write results.csv/.md/.tex into the stage's workdir."""
     from pipeline.results import claims as claims_mod
-    from pipeline.results import paper, rederive, tables
+    from pipeline.results import consistent, paper, rederive, tables
     from pipeline.results.one_run import judge_one_run
 
     reported = paper.load_reported(ROOT / PAPER_FILES[0])
@@ -65,6 +66,8 @@ def tables(ctx: StageContext, summaries: dict[str, Summary]) -> list[Path]:
     found = claims_mod.claim_records(summaries, rows)
     per_seed = rederive.per_seed_table(values, found)
     rows, claims = judge_one_run(rows, claims_mod.claims_frame(found), per_seed)
+    # the verdict over the consistent twins beside each row (readings item 21)
+    rows, claims = consistent.extend(rows, claims, ROOT / MEMBERS_DIR)
     return list(tables.write_tables(rows, claims, ctx.workdir, per_seed) or [])
 
 
