@@ -246,9 +246,12 @@ def test_trajectory_stage_runs_against_a_twin_served_over_tls(pair, make_cfg, tm
         meta = read_metadata(entry.path / "run.mcap")
         assert meta["stage"] == "trajectory" and meta["source"] == "remote"
         assert srv._seq > 100  # every step went over the link
-        # TLS settings are where the robot is, not what the result depends on
+        # how long to wait for the robot is not what the result depends on; the robot's
+        # identity from its hello is (tests/test_robot_identity.py)
         again = make_cfg("stage=trajectory", "profile=smoke", "seeds=1", "plant=remote",
-                         f"cache.dir={tmp_path}")
+                         f"plant.port={port(srv)}", f"plant.token={TOKEN}", f"plant.tls_ca={crt}",
+                         f"plant.tls_fingerprint={fingerprint}", f"cache.dir={tmp_path}",
+                         "plant.connect_timeout_s=3", "plant.read_timeout_s=2")
         assert Resolver(again).ensure("trajectory").key == entry.key
     finally:
         srv.close()

@@ -213,6 +213,17 @@ def test_scene_check_off_goes_on_in_the_robots_own_scene(caplog):
         srv.close()
 
 
+def test_scene_check_is_a_pipeline_key(make_cfg):
+    """The error's advice works from the command line: plant.scene_check=false."""
+    from pipeline.stages.common import make_plants
+
+    assert make_plants(make_cfg("plant=remote", "seeds=1"), 1)[0].scene_check is True
+    cfg = make_cfg("plant=remote", "seeds=1", "plant.scene_check=false")
+    assert make_plants(cfg, 1)[0].scene_check is False
+    with pytest.raises(Exception, match="scene_check"):
+        make_cfg("plant=remote", "plant.scene_check=maybe")
+
+
 def test_nitinol_sets_a_payload_but_no_scene_and_cc_neither():
     nitinol, cc = serve("nitinol", noise_mm=0.0), serve("cc")
     try:

@@ -2,8 +2,8 @@
 RemotePlant client (DESIGN section 7).
 
 See docs/hardware-protocol.md for the protocol and docs/hardware.md for usage. Names are
-imported on first use, so that ``python -m madqn.hardware.server`` does not find its module
-imported before it runs (runpy's warning).
+imported on first use, so that ``python -m madqn.hardware.server`` (the command line) does
+not find its module imported before it runs (runpy's warning).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ _EXPORTS = {
     "PlantRobot": "madqn.hardware.driver",
     "Reading": "madqn.hardware.driver",
     "Robot": "madqn.hardware.driver",
-    "RobotServer": "madqn.hardware.server",
+    "RobotServer": "madqn.hardware.serving",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -199,6 +199,18 @@ class RemotePlant(Plant):
         self.server_info = info
         return info
 
+    @property
+    def identity(self) -> dict:
+        """What tells the served robot from any other, from its hello reply (connect
+        first): its ``identity`` (name, serial, segment length, calibration hash) and its
+        ``limits``. A server that sends no identity is known by its ``robot`` name."""
+        if self.server_info is None:
+            raise ConnectionError(f"not connected to the robot server at {self.host}:"
+                                  f"{self.port}; call connect() first")
+        info = self.server_info
+        return {"identity": info.get("identity") or {"name": info.get("robot")},
+                "limits": info["limits"]}
+
     def _handshake(self, sock: socket.socket) -> ssl.SSLSocket:
         """TLS over ``sock``: chain and host name (``tls_ca``) and/or the pin checked."""
         where = f"robot server at {self.host}:{self.port}"
@@ -337,7 +349,8 @@ class RemotePlant(Plant):
             if self.scene_check:
                 raise RemoteError("unsupported", f"the robot at {self.host}:{self.port} cannot "
                                   f"set {want} ({exc}); set it up by hand and run with the "
-                                  "default scene, or pass scene_check=False", False) from None
+                                  "default scene, or pass scene_check=False "
+                                  "(plant.scene_check=false)", False) from None
             log.warning("the robot at %s:%d cannot set %s (%s); going on in its own scene",
                         self.host, self.port, want, exc)
 

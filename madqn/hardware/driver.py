@@ -6,6 +6,7 @@ its motors and tracker, and :class:`PlantRobot`, which serves a simulated
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
@@ -108,6 +109,18 @@ class Robot(ABC):
     """
 
     name: str = "robot"
+    serial: str | None = None  # the lab's serial number or asset tag of this robot
+    length_mm: float | None = None  # the continuum segment's length, mm
+    calibration_sha256: str | None = None  # hash of the calibration the driver uses
+
+    def identity(self) -> dict[str, Any]:
+        """What tells this robot from any other, sent in the ``hello`` reply: ``name``,
+        ``serial``, ``length_mm`` and ``calibration_sha256`` (e.g. of the file of motor
+        offsets and tracker registration the driver loads; :func:`file_sha256`). A client
+        keys its cached results by it: change any of them and nothing measured on
+        another robot is reused."""
+        return {"name": self.name, "serial": self.serial, "length_mm": self.length_mm,
+                "calibration_sha256": self.calibration_sha256}
 
     @abstractmethod
     def limits(self) -> dict[str, float]:
@@ -169,11 +182,18 @@ class PlantRobot(Robot):
     """
 
     def __init__(self, plant: Plant, max_step_mm: float = MAX_STEP_MM,
-                 plant_params: dict[str, Any] | None = None):
+                 plant_params: dict[str, Any] | None = None, serial: str | None = None):
         self.plant = plant
         self.name = plant.name
+        self.serial = serial
         self.max_step_mm = float(max_step_mm)
         self.plant_params = dict(plant_params or {})
+        # a simulated robot's calibration is its parameters: the defaults and the --set ones
+        params = {**plant_defaults(type(plant)), **self.plant_params}
+        length = getattr(plant, "length_mm", params.get("length_mm"))
+        self.length_mm = None if length is None else float(length)
+        self.calibration_sha256 = hashlib.sha256(orjson.dumps(
+            params, default=repr, option=orjson.OPT_SORT_KEYS)).hexdigest()
         self._pending: Plant | None = None  # configured, in force from the next reset
         # one solve now, so that compilation and caches are warm before the first client
         plant.reset()
@@ -261,6 +281,13 @@ def as_foam(spec: Any):
     return Foam(**{k: tuple(v) if isinstance(v, list) else v for k, v in spec.items()})
 
 
+def file_sha256(path) -> str:
+    """SHA-256 (hex) of a file's bytes: a robot's ``calibration_sha256`` from its
+    calibration file."""
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
 def reading_message(r: Reading, seq: int) -> dict:
     """The ``read`` reply for one :class:`Reading` with sequence number ``seq``."""
     def opt(v: float | None) -> float | None:
@@ -291,8 +318,8 @@ def parse_params(items: list[str]) -> dict[str, Any]:
     return params
 
 
-def serve_plant(name: str, params: dict[str, Any], max_step_mm: float = MAX_STEP_MM
-                ) -> PlantRobot:
+def serve_plant(name: str, params: dict[str, Any], max_step_mm: float = MAX_STEP_MM,
+                serial: str | None = None) -> PlantRobot:
     """A :class:`PlantRobot` over ``make_plant(name, **params)``; one-line ValueError for an
     unknown plant or parameter name (listing the valid ones) or a value it refuses."""
     if name not in SERVABLE:
@@ -311,6 +338,6 @@ def serve_plant(name: str, params: dict[str, Any], max_step_mm: float = MAX_STEP
     try:
         if kw.get("foam") is not None:  # a JSON object of Foam fields on the command line
             kw["foam"] = as_foam(kw["foam"])
-        return PlantRobot(construct(cls, **kw), max_step_mm, params)
+        return PlantRobot(construct(cls, **kw), max_step_mm, params, serial)
     except (TypeError, ValueError, MessageError) as exc:
         raise ValueError(f"cannot build the {name} with {params}: {exc}") from None

@@ -204,12 +204,16 @@ def hello_request(token: str | None = None, client: str = "madqn") -> dict[str, 
 
 
 def hello_reply(robot: str, limits: dict[str, float], watchdog_ms: float,
-                security: dict[str, Any] | None = None) -> dict[str, Any]:
+                security: dict[str, Any] | None = None,
+                identity: dict[str, Any] | None = None) -> dict[str, Any]:
     """``security``: ``tls`` and ``token`` (bools: encrypted link, token checked),
-    ``insecure`` (the server runs with ``--insecure``) and, if so, a ``warning`` string."""
+    ``insecure`` (the server runs with ``--insecure``) and, if so, a ``warning`` string.
+    ``identity``: what tells this robot from another (``name``, ``serial``, ``length_mm``,
+    ``calibration_sha256``; :meth:`madqn.hardware.driver.Robot.identity`)."""
     return {"type": "hello", "version": PROTOCOL_VERSION, "robot": robot, "limits": limits,
             "watchdog_ms": watchdog_ms,
-            "security": security or {"tls": False, "token": False, "insecure": False}}
+            "security": security or {"tls": False, "token": False, "insecure": False},
+            "identity": identity or {"name": robot}}
 
 
 def move_request(dq_mm, clamp: bool = False) -> dict[str, Any]:

@@ -47,6 +47,8 @@ class PlantConf:
     tls_fingerprint: str | None = None  # or/and its SHA-256 pin (TLS)
     connect_timeout_s: float = 2.0
     read_timeout_s: float = 1.0
+    # false: a robot that cannot set a condition's scene runs in its own (logged)
+    scene_check: bool = True
 
 
 @dataclass

@@ -89,9 +89,16 @@ RECORDED_STAGES: tuple[str, ...] = tuple(s.name for s in STAGES.values()
 
 
 def key_extra(mod: StageModule, cfg: DictConfig) -> dict:
-    """The stage's optional extra cache inputs (empty when it declares none)."""
+    """The stage's optional extra cache inputs (empty when it declares none); a stage on
+    a remote robot also keys by the robot's identity (``pipeline.stages.common.robot_key``)
+    unless its own ``key_extra`` gives ``served_robot`` (a recording names none)."""
     fn = getattr(mod, "key_extra", None)
-    return fn(cfg) if fn is not None else {}
+    extra = fn(cfg) if fn is not None else {}
+    if "plant" in mod.CONFIG and "served_robot" not in extra:
+        from pipeline.stages.common import robot_key
+
+        extra = {**robot_key(cfg), **extra}
+    return extra
 
 
 def publish(mod: StageModule, entry: Any, cfg: DictConfig) -> Iterable[Path]:

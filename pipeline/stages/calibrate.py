@@ -35,11 +35,12 @@ def recorded_log(cfg: DictConfig) -> Path:
 
 
 def key_extra(cfg) -> dict:
-    """A recording keys by its bytes; a robot is measured afresh on every run."""
+    """A recording keys by its bytes (no robot is asked); a robot is measured afresh on
+    every run."""
     if cfg.source.kind == "recorded":
         f = recorded_log(cfg)
         return {"recording": hashlib.sha256(f.read_bytes()).hexdigest()[:16] if f.exists()
-                else "missing"}
+                else "missing", "served_robot": None}
     if cfg.plant.kind == "remote":
         return {"session": time.time_ns()}
     return {}

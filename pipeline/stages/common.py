@@ -218,16 +218,13 @@ def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict 
 
         if n != 1:
             raise ValueError("plant=remote drives one physical robot: run with seeds=1")
-        p = cfg.plant
         remote: dict[str, Any] = {"payload_g": float(payload_g)}
         if model == "twin":
             sp = {**scene_kwargs(cfg, scene), **scene_params}
             if is_dataclass(sp.get("foam")):  # Foam goes over the wire as a dict of its fields
                 sp["foam"] = asdict(sp["foam"])
             remote.update(scene=scene, scene_params=sp)
-        return [make_plant("remote", host=p.host, port=p.port, token=p.token,
-                           connect_timeout_s=p.connect_timeout_s, read_timeout_s=p.read_timeout_s,
-                           tls_ca=p.tls_ca, tls_fingerprint=p.tls_fingerprint, **remote)]
+        return [make_plant("remote", **remote_link(cfg), **remote)]
     if kind == "cc":
         if payload_g or scene != "free":
             log.warning("plant=cc models no loads: payload %s g and scene %r ignored", payload_g,
@@ -243,6 +240,41 @@ def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict 
     if model == "twin":
         kw.update({"scene": scene, **scene_kwargs(cfg, scene), **scene_params})
     return [make_plant(model, **kw) for _ in range(n)]
+
+
+def remote_link(cfg: DictConfig) -> dict[str, Any]:
+    """The ``RemotePlant`` keywords of the link to ``cfg.plant`` (address, token, TLS,
+    timeouts)."""
+    p = cfg.plant
+    return {"host": p.host, "port": p.port, "token": p.token, "tls_ca": p.tls_ca,
+            "tls_fingerprint": p.tls_fingerprint, "connect_timeout_s": p.connect_timeout_s,
+            "read_timeout_s": p.read_timeout_s, "scene_check": p.scene_check}
+
+
+# the identity of each robot this process asked (link keywords -> RemotePlant.identity)
+_ROBOTS: dict[tuple, dict] = {}
+
+
+def robot_key(cfg: DictConfig) -> dict:
+    """``{"served_robot": identity}`` for a remote plant, else ``{}``: the robot's hello
+    (name, serial, segment length, calibration hash, limits) keys a remote stage's cache.
+
+    Read before the cache is looked at: a result measured on one robot is never served
+    for another, and no robot listening is a :class:`ConnectionError` (the pipeline's
+    two-line error), never a cached result. Asked once per process and link.
+    """
+    if cfg.plant.kind != "remote":
+        return {}
+    link = remote_link(cfg)
+    key = tuple(sorted(link.items()))
+    if key not in _ROBOTS:
+        plant = make_plant("remote", **link)
+        try:
+            plant.connect()
+            _ROBOTS[key] = plant.identity
+        finally:
+            plant.close()
+    return {"served_robot": _ROBOTS[key]}
 
 
 def scene_description(cfg: DictConfig, scene: str, **scene_params) -> dict:
