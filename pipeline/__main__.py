@@ -7,7 +7,8 @@ pulled from the cache, or computed if missing. Every value is checked first
 the key and the rule, exit status 2, before anything is computed.
 With ``plant=remote``, a robot server that cannot be reached or refuses the link is
 reported in two lines, the error and what to check, exit status 3 (in a multirun the launcher
-reports it, traceback and all).
+reports it, traceback and all). A calibration whose log cannot identify a parameter is
+reported the same way (the parameter, then the likely cause and where the log is), exit 4.
 
 ``python -m pipeline cache export stage=<name> [overrides] --out FILE`` (or ``--all``) and
 ``python -m pipeline cache import FILE``: share computed stages as one archive
@@ -27,6 +28,7 @@ from pipeline.engine.config import register
 register()
 EXIT_INVALID = 2
 EXIT_LINK = 3
+EXIT_FIT = 4
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
@@ -46,10 +48,14 @@ def main(cfg: DictConfig) -> None:
     from pipeline.engine.runner import run
 
     quiet_libraries()  # after Hydra set up logging: the pipeline's lines only
+    from madqn.calibration import FitError
     from madqn.hardware.client import RemoteError
 
     try:
         run(cfg)
+    except FitError as exc:  # the log cannot identify a parameter: what and why
+        print(f"error: calibration: {exc}\n  {exc.advice}", file=sys.stderr)
+        sys.exit(EXIT_FIT)
     except (ConnectionError, RemoteError) as exc:
         # a sweep's launcher reports a failed job with its traceback (SLURM: the job's log)
         if cfg.plant.kind != "remote" or HydraConfig.get().mode == RunMode.MULTIRUN:

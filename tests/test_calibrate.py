@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
-from madqn.calibration import Excitation, calibrate, run_excitation, set_payload
+from madqn.calibration import Excitation, FitError, calibrate, run_excitation, set_payload
 from madqn.calibration import separable as sep
 from madqn.calibration.fit import TRADED_OFF
 from madqn.plant import make_plant
@@ -202,3 +202,54 @@ def test_more_served_random_twins(seed, tmp_path):
     true = random_twin(seed)
     out = yaml.safe_load(calibrate_served(true, tmp_path).read_text())
     assert_recovered(out["params"], out["uncertainty"], true)
+
+
+def test_a_tip_that_does_not_sag_is_refused_naming_the_payload():
+    """A robot that ignores the payload it is asked for: the fit would return a rod
+    diameter out of nothing; it is refused, and the advice names the payload."""
+    log = run_excitation(lambda g: make_plant("twin", delay_steps=1, noise_mm=0.12),
+                         Excitation(payloads_g=(0.0, 30.0), hold_radii_mm=(0.0, 2.0),
+                                    hold_dirs=3, check_steps=10, sweep_amp_mm=1.0))
+    with pytest.raises(FitError, match="^rod_d_mm: the tip moves") as exc:
+        calibrate(log)
+    assert "does not sag under a payload" in exc.value.advice
+    assert "payload.payloads_g" in exc.value.advice
+
+
+@pytest.mark.parametrize("design", [{"n_steps": 0}, {"sweep_segments": ()}, {}])
+def test_every_refusal_carries_advice(design):
+    with pytest.raises(FitError) as exc:
+        calibrate(short_log(**design))
+    assert exc.value.advice and "\n" not in str(exc.value) + exc.value.advice
+
+
+@pytest.mark.timeout(300)
+def test_a_failed_fit_leaves_a_readable_log_and_refits_from_it(tmp_path):
+    """The pipeline's two-line error (exit 4) names the cause and the kept log; the log
+    has its summary (the standard reader opens it) and source=recorded refits it."""
+    from mcap.reader import make_reader
+
+    def pipeline(*overrides: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "pipeline", "stage=calibrate",
+                               "payload.payloads_g=[0]", f"cache.dir={tmp_path}/cache",
+                               f"hydra.run.dir={tmp_path}/out", *overrides], cwd=ROOT,
+                              capture_output=True, text=True, timeout=240)
+
+    out = pipeline()
+    assert out.returncode == 4 and "Traceback" not in out.stderr, out.stderr[-2000:]
+    lines = out.stderr.strip().splitlines()[-2:]
+    assert lines[0].startswith("error: calibration: rod_d_mm: holds at payloads [0.0] g")
+    assert lines[1].startswith("  set payload.payloads_g") and ".failed.mcap" in lines[1]
+    kept = Path(lines[1].split("the run's log is ", 1)[1].split(":", 1)[0])
+    with open(kept, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary() is not None
+        n = sum(1 for _ in reader.iter_messages(topics=["/step"]))
+    assert n > 1000
+    recorded = tmp_path / "recorded" / "calibrate"
+    recorded.mkdir(parents=True)
+    shutil.copy(kept, recorded / "run.mcap")
+    again = pipeline("source=recorded", f"source.dir={tmp_path}/recorded")
+    assert again.returncode == 4, again.stderr[-2000:]
+    assert "rod_d_mm: holds at payloads [0.0] g" in again.stderr
+    assert ".failed.mcap" not in again.stderr  # a recording is not kept again

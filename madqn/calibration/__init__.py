@@ -9,6 +9,7 @@ See docs/calibration.md for the experiment, what it identifies and what it canno
 
 from madqn.calibration.excitation import LOG_COLUMNS, Excitation, run_excitation, set_payload
 from madqn.calibration.fit import REQUIRED, Calibration, calibrate
+from madqn.calibration.separable import FitError
 
-__all__ = ["LOG_COLUMNS", "REQUIRED", "Calibration", "Excitation", "calibrate", "run_excitation",
-           "set_payload"]
+__all__ = ["LOG_COLUMNS", "REQUIRED", "Calibration", "Excitation", "FitError", "calibrate",
+           "run_excitation", "set_payload"]

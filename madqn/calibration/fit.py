@@ -13,11 +13,15 @@ import pandas as pd
 
 from madqn.calibration import separable as sep
 from madqn.calibration.excitation import LOG_COLUMNS
-from madqn.calibration.statics import FITTED, fit_statics, hold_means
+from madqn.calibration.separable import CUT_SHORT, FitError
+from madqn.calibration.statics import FITTED, fit_statics, hold_means, payload_sag_mm
 from madqn.plant import make_plant
 
 REQUIRED = ("rod_d_mm", "backlash_mm", "noise_mm", "delay_steps")
 MAX_ROD_REL_SD = 0.04  # refuse a stiffness pinned worse than this (relative, 1 sigma)
+# a sag between payloads under this many times the tracker noise (one sample's spread)
+# cannot be told from it: the rod's stiffness is then not measured, whatever the fit says
+MIN_SAG_NOISE = 2.0
 # optional statics parameters count as identified below these 1-sigma uncertainties
 IDENTIFIED_SD = {"k_cable_N_per_mm": 0.25}
 RELATIVE = ("k_cable_N_per_mm",)
@@ -66,12 +70,14 @@ class Calibration:
 
 
 def check_log(log: pd.DataFrame) -> pd.DataFrame:
-    """The log's :data:`LOG_COLUMNS`, or ValueError naming what is missing or empty."""
+    """The log's :data:`LOG_COLUMNS`, or :class:`FitError` naming what is missing or empty."""
     missing = [c for c in LOG_COLUMNS if c not in log.columns]
     if missing:
-        raise ValueError(f"calibration log lacks columns {', '.join(missing)}")
+        raise FitError(f"calibration log lacks columns {', '.join(missing)}",
+                       "this is not an identification log: record one with stage=calibrate "
+                       "(madqn.calibration.run_excitation)")
     if not len(log):
-        raise ValueError("calibration log is empty")
+        raise FitError("calibration log is empty", "the run recorded no step: " + CUT_SHORT)
     out = log[list(LOG_COLUMNS)].copy()
     out["hold"] = out["hold"].astype(int)
     out["phase"] = out["phase"].astype(str)
@@ -81,8 +87,9 @@ def check_log(log: pd.DataFrame) -> pd.DataFrame:
 def calibrate(log: pd.DataFrame, base: dict | None = None) -> Calibration:
     """Fit the twin to an identification log (one row per step, :data:`LOG_COLUMNS`).
 
-    ``base``: twin keywords of the robot that are not fitted (geometry). Raises ValueError
-    naming the parameter when the log cannot identify one of :data:`REQUIRED`.
+    ``base``: twin keywords of the robot that are not fitted (geometry). Raises
+    :class:`FitError` naming the parameter and the likely cause when the log cannot
+    identify one of :data:`REQUIRED`.
     """
     segs = sep.segments(check_log(log))
     delay, energy = sep.delay(segs)
@@ -92,11 +99,16 @@ def calibrate(log: pd.DataFrame, base: dict | None = None) -> Calibration:
     backlash = sep.backlash(segs, d)
     drop = sep.dropout(segs)
     holds = hold_means(segs, d, backlash.value, settle)
-    st = fit_statics(holds, noise.value, base)
+    st = fit_statics(holds, noise.value, base)  # refuses too few payloads first
+    sag_mm = payload_sag_mm(holds)
+    if not sag_mm >= MIN_SAG_NOISE * noise.value:
+        raise FitError(f"rod_d_mm: the tip moves {sag_mm:.3g} mm between the lightest and "
+                       f"heaviest payload at the same pulls, under {MIN_SAG_NOISE:g}x the "
+                       f"tracker noise ({noise.value:.3g} mm)", rod_advice(sag_mm, noise.value))
     rod_rel = st.sd["rod_d_mm"] / st.values["rod_d_mm"]
     if not rod_rel <= MAX_ROD_REL_SD:
-        raise ValueError(f"rod_d_mm: the holds pin it to +-{100 * rod_rel:.1f} % only "
-                         f"({100 * MAX_ROD_REL_SD:g} % needed); hold longer or at more bends")
+        raise FitError(f"rod_d_mm: the holds pin it to +-{100 * rod_rel:.1f} % only "
+                       f"({100 * MAX_ROD_REL_SD:g} % needed)", rod_advice(sag_mm, noise.value))
     params: dict[str, float | int] = {"delay_steps": d, "backlash_mm": backlash.value,
                                       "noise_mm": noise.value, "rod_d_mm": st.values["rod_d_mm"],
                                       "dropout_p": drop.value}
@@ -128,6 +140,19 @@ def calibrate(log: pd.DataFrame, base: dict | None = None) -> Calibration:
     return Calibration(params, sd, not_identified, effective, st.offset_mm, held, rms, diag)
 
 
+def rod_advice(sag_mm: float, noise_mm: float) -> str:
+    """Why the holds cannot pin the rod's diameter: a tip that barely sags under the
+    payload change (``sag_mm``, :func:`payload_sag_mm`), or holds too few or too noisy for
+    the sag there is."""
+    if not sag_mm >= MIN_SAG_NOISE * noise_mm:
+        return ("a tip that does not sag under a payload cannot pin the rod's stiffness: check "
+                "that the robot carries the payloads it is asked for (its Robot.configure, or "
+                "the weight hung by hand), hang heavier ones (payload.payloads_g) and have "
+                "gravity across the segment (scene.gravity)")
+    return (f"the payload bends the tip {sag_mm:.3g} mm (noise {noise_mm:.3g} mm) but the "
+            "holds are too few or too noisy for it: hold longer or at more bends")
+
+
 def replay(segs: list[pd.DataFrame], params: dict, offset_mm: np.ndarray) -> list[np.ndarray]:
     """Noise-free tips (n, 3) mm of the twin with ``params`` (plus the offset) driven by each
     segment's commands from a reset, one array per segment."""
@@ -155,7 +180,7 @@ def heldback(segs: list[pd.DataFrame], fitted: list[np.ndarray]) -> tuple[pd.Dat
             frame[f"fitted_{c}_mm"] = tips[check, i]
         frames.append(frame)
     if not frames:
-        raise ValueError("calibration log has no held-back steps (phase 'check')")
+        raise FitError("calibration log has no held-back steps (phase 'check')", CUT_SHORT)
     out = pd.concat(frames, ignore_index=True)
     err = np.concatenate([out[f"measured_{c}_mm"] - out[f"fitted_{c}_mm"] for c in "xyz"])
     return out, float(np.sqrt(np.mean(err**2)))

@@ -1,8 +1,8 @@
 """The parameters that separate from the rest: dropout, delay, tracker noise and backlash.
 
 Each estimator reads one segment-ordered log (:data:`madqn.calibration.excitation.LOG_COLUMNS`)
-and refuses, with a ``ValueError`` naming the parameter, a log that cannot identify it.
-Units: mm, control steps.
+and refuses, with a :class:`FitError` naming the parameter and the likely cause, a log that
+cannot identify it. Units: mm, control steps.
 """
 
 from __future__ import annotations
@@ -21,6 +21,21 @@ MIN_DELAY_CONTRAST = 4.0  # energy at the chosen lag over the next best lag
 MIN_NOISE_DOF = 100
 MAX_BACKLASH_SD_MM = 0.01
 POLY_DEGREE = 5  # tip along a sweep as a polynomial of the actuated pull
+
+
+class FitError(ValueError):
+    """The log cannot identify a parameter: ``str(exc)`` says which and why (one line);
+    ``advice`` names the likely cause and what to change (the second line of the
+    pipeline's error)."""
+
+    def __init__(self, message: str, advice: str):
+        super().__init__(message)
+        self.advice = advice
+
+
+# a log that stops early misses the later segments: what most counts below come short by
+CUT_SHORT = ("a run stopped before its end records too few: rerun stage=calibrate to the "
+             "end (a link that dropped says so above)")
 
 
 @dataclass(frozen=True)
@@ -78,15 +93,17 @@ def delay(segs: list[pd.DataFrame], max_delay: int = MAX_DELAY) -> tuple[Estimat
             for lag in range(max_delay + 1):
                 energy[lag] += float(np.sum((tip[k0 + lag] - tip[k0 + lag - 1]) ** 2))
     if n_events < MIN_STEP_EVENTS:
-        raise ValueError(f"delay_steps: the log has {n_events} sharp steps (phase 'step'); "
-                         f"at least {MIN_STEP_EVENTS} are needed")
+        raise FitError(f"delay_steps: the log has {n_events} sharp steps (phase 'step'); "
+                       f"at least {MIN_STEP_EVENTS} are needed", CUT_SHORT)
     best = int(np.argmax(energy))
     rest = np.delete(energy, best)
     contrast = energy[best] / max(float(rest.max()), 1e-300)
     if contrast < MIN_DELAY_CONTRAST:
-        raise ValueError(f"delay_steps: no clear lag in the step responses (jump energy "
-                         f"{np.round(energy, 4).tolist()} mm^2 at lags 0..{max_delay}; the best "
-                         f"is {contrast:.1f}x the next, {MIN_DELAY_CONTRAST:g}x needed)")
+        raise FitError(f"delay_steps: no clear lag in the step responses (jump energy "
+                       f"{np.round(energy, 4).tolist()} mm^2 at lags 0..{max_delay}; the best "
+                       f"is {contrast:.1f}x the next, {MIN_DELAY_CONTRAST:g}x needed)",
+                       "the tip does not jump when the motors do: check that the motors follow "
+                       "the commands and that the tracker sees the tip at every sample")
     return Estimate(float(best), 0.0, f"{n_events} steps, contrast {contrast:.0f}x"), energy
 
 
@@ -112,8 +129,10 @@ def noise(segs: list[pd.DataFrame], settle: int) -> Estimate:
                 ss += float(np.sum((x - x.mean(axis=0)) ** 2))
                 dof += 3 * (len(x) - 1)
     if dof < MIN_NOISE_DOF:
-        raise ValueError(f"noise_mm: {dof} degrees of freedom in repeated holds (after "
-                         f"{settle} settling samples per hold); at least {MIN_NOISE_DOF} needed")
+        raise FitError(f"noise_mm: {dof} degrees of freedom in repeated holds (after "
+                       f"{settle} settling samples per hold); at least {MIN_NOISE_DOF} needed",
+                       f"the holds are too short for a {settle}-sample settling (a long delay "
+                       f"or a robot that keeps creeping), or {CUT_SHORT}")
     sigma = float(np.sqrt(ss / dof))
     return Estimate(sigma, sigma / np.sqrt(2 * dof), f"{dof} dof")
 
@@ -180,8 +199,8 @@ def backlash(segs: list[pd.DataFrame], delay_steps: int) -> Estimate:
             s = s[s != 0]
             reversals += int(np.sum(s[1:] != s[:-1]))
     if reversals < 2:
-        raise ValueError(f"backlash_mm: the log has {reversals} direction reversals in sweeps "
-                         "(phase 'sweep'); at least 2 are needed")
+        raise FitError(f"backlash_mm: the log has {reversals} direction reversals in sweeps "
+                       "(phase 'sweep'); at least 2 are needed", CUT_SHORT)
     grid = np.linspace(0.0, 0.5, 26)
     ss = np.array([_sweep_ss(segs, delay_steps, w)[0] for w in grid])
     from scipy.optimize import minimize_scalar
@@ -201,6 +220,8 @@ def backlash(segs: list[pd.DataFrame], delay_steps: int) -> Estimate:
     sigma2 = ss_min / max(n - 3 * (POLY_DEGREE + 2), 1)
     sd = float(np.sqrt(2 * sigma2 / curv)) if curv > 0 else np.inf
     if not sd <= MAX_BACKLASH_SD_MM:
-        raise ValueError(f"backlash_mm: the sweeps pin it to +-{sd:.3g} mm only "
-                         f"({MAX_BACKLASH_SD_MM} mm needed); sweep slower or longer")
+        raise FitError(f"backlash_mm: the sweeps pin it to +-{sd:.3g} mm only "
+                       f"({MAX_BACKLASH_SD_MM} mm needed)", "the tip along a sweep is noisier "
+                       "than a smooth response (tracker noise, or a robot that slips): check "
+                       "the tracker, then sweep slower or longer")
     return Estimate(width, sd, f"{reversals} reversals, {n} residuals")

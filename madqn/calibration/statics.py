@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from madqn.calibration.separable import TIP, Q, actuated, hold_mask
+from madqn.calibration.separable import CUT_SHORT, TIP, FitError, Q, actuated, hold_mask
 from madqn.plant import make_plant
 
 FITTED = ("rod_d_mm", "k_cable_N_per_mm", "pretension_N", "capstan_mu")
@@ -92,6 +92,22 @@ def static_tips(values: dict, payload_g: float, q_act_mm: np.ndarray,
     return out
 
 
+def payload_sag_mm(holds: Holds, same_q_mm: float = 0.05) -> float:
+    """Median tip displacement (mm) between the heaviest and the lightest payload at the
+    same pulls (holds within ``same_q_mm``): what the rod's stiffness is read from. NaN if
+    no hold pairs up."""
+    light, heavy = (holds.payload_g == g for g in (holds.payload_g.min(), holds.payload_g.max()))
+    if not light.any() or not heavy.any():
+        return float("nan")
+    ql, tl = holds.q_act_mm[light], holds.tip_mm[light]
+    sags = []
+    for q, tip in zip(holds.q_act_mm[heavy], holds.tip_mm[heavy], strict=True):
+        d = np.linalg.norm(ql - q, axis=1)
+        if d.min() <= same_q_mm:
+            sags.append(float(np.linalg.norm(tip - tl[np.argmin(d)])))
+    return float(np.median(sags)) if sags else float("nan")
+
+
 def _values(x: np.ndarray) -> dict[str, float]:
     return {k: float(np.exp(v) if lg else v) for k, v, lg in zip(FITTED, x, _LOG, strict=True)}
 
@@ -101,9 +117,11 @@ def fit_statics(holds: Holds, sigma_mm: float, base: dict | None = None) -> Stat
     levels = np.unique(holds.payload_g)
     counts = [int(np.sum(holds.payload_g == g)) for g in levels]
     if len(levels) < 2 or np.ptp(levels) < 10.0 or min(counts) < MIN_HOLDS_PER_PAYLOAD:
-        raise ValueError(f"rod_d_mm: holds at payloads {levels.tolist()} g ({counts} holds); "
-                         f"the stiffness needs >= {MIN_HOLDS_PER_PAYLOAD} holds at each of two "
-                         "or more payloads at least 10 g apart")
+        raise FitError(f"rod_d_mm: holds at payloads {levels.tolist()} g ({counts} holds); "
+                       f"the stiffness needs >= {MIN_HOLDS_PER_PAYLOAD} holds at each of two "
+                       "or more payloads at least 10 g apart",
+                       "set payload.payloads_g to two or more payloads at least 10 g apart; "
+                       f"with those set, {CUT_SHORT}")
     # pretension and cable stiffness leave local minima (which cable goes slack where):
     # short starts on every other hold, then the best one to convergence on all of them
     coarse = _Problem(_subset(holds, slice(None, None, 2)), sigma_mm, base)

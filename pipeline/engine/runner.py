@@ -171,7 +171,10 @@ class Resolver:
                                config=config)
             try:
                 meta = mod.compute(ctx)
-            except (ConfigAttributeError, ConfigKeyError) as exc:
+            except BaseException as exc:
+                ctx.abort()  # the failed run's log stays a complete MCAP
+                if not isinstance(exc, ConfigAttributeError | ConfigKeyError):
+                    raise
                 raise UndeclaredConfigKey(
                     f"stage {name} read config key {exc.full_key!r}, which is not in its "
                     f"CONFIG (pipeline/stages/{name}.py): add it there, or the cache would "

@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from madqn.calibration import Calibration, Excitation, calibrate, run_excitation
+from madqn.calibration import Calibration, Excitation, FitError, calibrate, run_excitation
 from pipeline.stages.common import EFFECT_KEYS, StageContext, make_plants
 
 CONFIG = ("seed", "robot", "plant", "effects", "scene.gravity", "payload.payloads_g", "source")
@@ -75,7 +75,14 @@ def compute(ctx: StageContext) -> dict:
 
         log = run_excitation(lambda g: make_plants(cfg, 1, payload_g=g)[0], design, on_step)
     t0 = time.time()
-    cal = calibrate(log, base_params(cfg))
+    try:
+        cal = calibrate(log, base_params(cfg))
+    except FitError as exc:
+        if cfg.source.kind != "recorded":  # the cache keeps the failed run's log there
+            kept = Path(cfg.cache.dir) / ctx.name / f"{ctx.key}.failed.mcap"
+            exc.advice += (f"; the run's log is {kept}: copy it to DIR/calibrate/run.mcap "
+                           "and refit with source=recorded source.dir=DIR (docs/calibration.md)")
+        raise
     fit_s = time.time() - t0
     out = cal.to_dict()
     diagnostics = out.pop("diagnostics")

@@ -170,6 +170,18 @@ class StageContext:
             store.append(frame)
         return result
 
+    def abort(self) -> None:
+        """After a failed ``compute``: disconnect the robot and finish the log, so that the
+        run's MCAP (kept as ``<key>.failed.mcap``) has its summary and footer and standard
+        readers open it; the frames are dropped. Never raises: the run's own error is the
+        one to report."""
+        for step in (self.close_plants, self._mcap.close if self._mcap else None):
+            try:
+                if step is not None:
+                    step()
+            except Exception as exc:  # noqa: BLE001 (the failure being reported comes first)
+                log.warning("[%s] after the failure: %s: %s", self.name, type(exc).__name__, exc)
+
     def finish(self, meta: dict | None) -> dict:
         """Write the frames and close the log; returns the manifest body."""
         self.close_plants()
