@@ -190,7 +190,7 @@ class FaultyRobot(PlantRobot):
 
 def test_watchdog_stop_is_reported_and_remote_plant_raises():
     srv = RobotServer(PlantRobot(make_plant("cc")), port=0, watchdog_s=0.1).start()
-    plant = RemotePlant(port=port(srv))
+    plant = RemotePlant(port=port(srv), stall_s=None)  # no guard: the watchdog's own stop
     try:
         plant.reset(0)
         plant.step([0.1, 0.0])

@@ -12,9 +12,9 @@ import importlib
 
 _EXPORTS = {
     "PROTOCOL_VERSION": "madqn.hardware.protocol",
-    "RemoteError": "madqn.hardware.client",
+    "RemoteError": "madqn.hardware.errors",
     "RemotePlant": "madqn.hardware.client",
-    "RobotStopped": "madqn.hardware.client",
+    "RobotStopped": "madqn.hardware.errors",
     "AuthGate": "madqn.hardware.security",
     "InsecureBind": "madqn.hardware.security",
     "PlantRobot": "madqn.hardware.driver",

@@ -15,6 +15,8 @@ Failures are loud: a server that is gone or silent past ``read_timeout_s`` raise
 commands are never retried (a reply lost in flight leaves the robot state unknown, so
 the next ``reset()`` reconnects and homes). A reply saying the server stopped the motors
 (watchdog, driver fault) raises :class:`RobotStopped`; ``reset()`` or ``home()`` goes on.
+A control loop slower than ``stall_s`` between a reply and its next request makes the
+robot hold (a ``stop``, :mod:`madqn.hardware.guard`), never the watchdog fire.
 
 TLS: with ``tls_ca`` (PEM file of the CA, or of the server's self-signed certificate) the
 server's certificate and host name are verified; with ``tls_fingerprint`` (its SHA-256) the
@@ -24,45 +26,35 @@ certificate is pinned; with both, both. Neither: plain TCP, fine on loopback onl
 from __future__ import annotations
 
 import logging
-import math
 import socket
-import ssl
+import threading
 import time
 
 import numpy as np
 
 from madqn.hardware import protocol as P
-from madqn.hardware.security import check_pin, client_context, is_loopback, normalise_fingerprint
+from madqn.hardware.errors import RemoteError, RobotStopped
+from madqn.hardware.guard import (
+    STALL_S,
+    Keeper,
+    LinkTiming,
+    StallGuard,
+    stall_budget_s,
+    start_guard,
+)
+from madqn.hardware.security import (
+    client_context,
+    client_handshake,
+    is_loopback,
+    normalise_fingerprint,
+)
 from madqn.plant import DT_S, Observation, Plant, PlantState
 
 log = logging.getLogger("madqn.hardware.client")
+__all__ = ["RemoteError", "RemotePlant", "RobotStopped"]
 # answers meaning "this server cannot set scenes"; servers older than the scene request
 # answer unknown_type
 NO_SCENES = ("unsupported", "unknown_type")
-
-
-class RemoteError(RuntimeError):
-    """The server answered with an ``error`` message; ``code`` is the protocol error code."""
-
-    def __init__(self, code: str, message: str, fatal: bool):
-        super().__init__(f"{code}: {message}")
-        self.code = code
-        self.fatal = fatal
-        self.stopped: dict | None = None  # the reply's stop report, if it carried one
-
-
-class RobotStopped(RemoteError):
-    """The server stopped the motors on its own (watchdog, driver fault) since the last
-    command; ``stopped`` is the reply's report (``kind``, ``reason``, ``at_unix_s``,
-    ``ago_s``, ``robot_t_s``). Nothing moved; ``reset()`` or ``home()`` goes on."""
-
-    def __init__(self, where: str, stopped: dict):
-        super().__init__("stopped", f"{where} stopped the motors {stopped.get('ago_s', 0):.3f} s "
-                         f"before this reply (robot clock {stopped.get('robot_t_s')} s): "
-                         f"{stopped.get('reason')}; call reset() or home() to go on (a "
-                         "watchdog stop means this client stalled while commanding the robot: "
-                         "send stop before long work, docs/hardware.md)", False)
-        self.stopped = stopped
 
 
 class RemotePlant(Plant):
@@ -80,9 +72,8 @@ class RemotePlant(Plant):
     params), :meth:`reset` raises :class:`RemoteError`; with ``scene_check=False`` it logs
     a warning and goes on in whatever scene the robot is in.
 
-    Security: ``token`` is sent at hello; ``tls_ca`` / ``tls_fingerprint`` turn on TLS (see
-    the module docstring). A TLS failure (certificate not trusted, pin mismatch, server
-    without TLS) raises :class:`ConnectionError` saying so.
+    Security: ``token`` at hello, TLS (module docstring); a TLS failure raises
+    :class:`ConnectionError` saying why. ``timing``: the link's :class:`LinkTiming`.
 
     After :meth:`connect` (or the first :meth:`reset`), ``r_mm``, ``q_limit_mm``,
     ``max_bend_deg`` and ``max_step_mm`` are the served robot's; ``server_info`` holds the
@@ -96,7 +87,8 @@ class RemotePlant(Plant):
                  read_timeout_s: float = 1.0, dt_s: float = DT_S, home_timeout_s: float = 30.0,
                  payload_g: float = 0.0, scene: str = "free", scene_params: dict | None = None,
                  scene_check: bool = True, scene_timeout_s: float = 300.0,
-                 tls_ca: str | None = None, tls_fingerprint: str | None = None):
+                 tls_ca: str | None = None, tls_fingerprint: str | None = None,
+                 stall_s: float | None = STALL_S):
         super().__init__(dt_s=dt_s)
         self.host = str(host)
         self.port = int(port)
@@ -111,17 +103,10 @@ class RemotePlant(Plant):
         self.read_timeout_s = float(read_timeout_s)
         self.home_timeout_s = float(home_timeout_s)
         self.scene_timeout_s = float(scene_timeout_s)
-        if not (math.isfinite(payload_g) and payload_g >= 0):
-            raise ValueError(f"payload_g must be finite and >= 0 g, got {payload_g!r}")
-        if scene not in P.SCENE_NAMES:
-            raise ValueError(f"unknown scene {scene!r}; valid names: {', '.join(P.SCENE_NAMES)}")
-        self.payload_g = float(payload_g)
-        self.scene = scene
+        # refused now what could not go over the wire at reset()
+        P.check_scene_request(payload_g, scene, scene_params)
+        self.payload_g, self.scene = float(payload_g), scene
         self.scene_params = dict(scene_params or {})
-        try:  # refuse now what could not go over the wire at reset()
-            P.encode(P.scene_request(self.payload_g, self.scene, self.scene_params))
-        except TypeError as exc:
-            raise TypeError(f"scene_params must be JSON-able: {exc}") from None
         self.scene_check = bool(scene_check)
         self.max_step_mm = np.inf
         self.server_info: dict | None = None
@@ -131,11 +116,14 @@ class RemotePlant(Plant):
         self._pending_dq_mm: np.ndarray | None = None
         self._server_clamped = False
         # the watchdog's view of this client: armed from a motion command's reply until a
-        # stop, a scene request or the close; max_gap_s is the longest silence while armed
+        # stop, a scene request or the close (madqn.hardware.guard)
         self._armed = False
         self._reply_s = 0.0
-        self.max_gap_s = 0.0
-        self.max_gap_where = ""
+        self.stall_s = None if stall_s is None else float(stall_s)  # None: no guard
+        self.timing = LinkTiming()
+        self._guard: Keeper | StallGuard | None = None
+        self._link = threading.Lock()  # one request at a time: the loop's, or the guard's stop
+        self._token = 0  # counts requests: the guard stops only if none went out since it armed
 
     # -- connection ----------------------------------------------------------------------
     @property
@@ -169,7 +157,8 @@ class RemotePlant(Plant):
                                   f"within {self.connect_timeout_s:g} s: {exc}") from None
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         if self._tls is not None:
-            sock = self._handshake(sock)
+            sock = client_handshake(self._tls, sock, self.host, self.port, self.tls_ca,
+                                    self.tls_fingerprint)
         elif not is_loopback(self.host):
             log.warning("the link to %s:%d is not encrypted (set tls_ca or tls_fingerprint)",
                         self.host, self.port)
@@ -177,6 +166,9 @@ class RemotePlant(Plant):
         self._sock = sock
         try:
             info = self._request(P.hello_request(self.token))
+            if self.stall_s is not None:
+                self._guard = self._start_guard(stall_budget_s(info.get("watchdog_ms"),
+                                                               self.stall_s))
         except ConnectionError as exc:
             if self._tls is None:
                 raise ConnectionError(f"{exc} (does the server use TLS? then set tls_ca or "
@@ -201,60 +193,78 @@ class RemotePlant(Plant):
 
     @property
     def identity(self) -> dict:
-        """What tells the served robot from any other, from its hello reply (connect
-        first): its ``identity`` (name, serial, segment length, calibration hash) and its
-        ``limits``. A server that sends no identity is known by its ``robot`` name."""
+        """The served robot's identity and limits (:func:`protocol.robot_identity`)."""
         if self.server_info is None:
             raise ConnectionError(f"not connected to the robot server at {self.host}:"
                                   f"{self.port}; call connect() first")
-        info = self.server_info
-        return {"identity": info.get("identity") or {"name": info.get("robot")},
-                "limits": info["limits"]}
-
-    def _handshake(self, sock: socket.socket) -> ssl.SSLSocket:
-        """TLS over ``sock``: chain and host name (``tls_ca``) and/or the pin checked."""
-        where = f"robot server at {self.host}:{self.port}"
-        tls = None
-        try:
-            tls = self._tls.wrap_socket(
-                sock, server_hostname=self.host if self._tls.check_hostname else None)
-            if self.tls_fingerprint is not None:
-                check_pin(tls, self.tls_fingerprint)
-            return tls
-        except ssl.SSLCertVerificationError as exc:
-            (tls or sock).close()
-            trust = " and ".join(x for x in (self.tls_ca and f"tls_ca {self.tls_ca}",
-                                             self.tls_fingerprint and "tls_fingerprint") if x)
-            raise ConnectionError(f"TLS: the {where} presented a certificate that {trust} does "
-                                  f"not trust: {getattr(exc, 'verify_message', '') or exc}"
-                                  ) from None
-        except (ssl.SSLError, OSError) as exc:
-            sock.close()
-            raise ConnectionError(f"TLS handshake with the {where} failed (does it run with "
-                                  f"--tls-cert?): {exc}") from None
+        return P.robot_identity(self.server_info)
 
     def close(self) -> None:
         """Close the connection; the server stops the motors when its client leaves."""
+        if self._guard is not None:
+            self._guard.close()
+            self._guard = None
         if self._sock is not None:
             self._sock.close()
             self._sock = None
         self._armed = False
+
+    def _start_guard(self, budget_s: float) -> Keeper | StallGuard:
+        link = {"host": self.host, "port": self.port, "token": self.token,
+                "tls_ca": self.tls_ca, "tls_fingerprint": self.tls_fingerprint,
+                "connect_timeout_s": self.connect_timeout_s, "read_timeout_s": self.read_timeout_s}
+        return start_guard(link, budget_s, self._on_stall)
+
+    def _stalled(self, silence_ms: float, measured: bool = False) -> None:
+        """A guard's stop after ``silence_ms``; ``measured``: the stop went through
+        :meth:`_exchange`, which counted the silence already."""
+        t_s = self.last_reply["t_s"] if self.last_reply else None
+        self._armed = False
+        self.timing.stall(silence_ms / 1000, t_s, measured)
+        log.warning("the control loop was silent %.0f ms after the step at t=%s s: sent stop "
+                    "(the robot held; the next move resumed)", silence_ms, t_s)
+
+    def _on_stall(self, token: int) -> None:
+        """The guard's deadline passed: if no request went out since, send ``stop`` (the
+        robot holds; the next ``move`` resumes). Runs on the guard's thread."""
+        with self._link:
+            if token != self._token or not self._armed or self._sock is None:
+                return  # a request went out meanwhile, or the link is gone
+            silence_ms = 1000 * (time.monotonic() - self._reply_s)
+            try:
+                self._exchange(P.stop_request(), self.read_timeout_s)
+            except (ConnectionError, RemoteError) as exc:
+                log.warning("stall stop after %.0f ms failed: %s", silence_ms, exc)
+                return
+            self._stalled(silence_ms, measured=True)
 
     def _request(self, msg: dict, timeout_s: float | None = None) -> dict:
         """One request, one reply within ``timeout_s`` (default ``read_timeout_s``).
 
         Transport failures drop the connection and raise :class:`ConnectionError`.
         """
+        timeout_s = self.read_timeout_s if timeout_s is None else timeout_s
+        with self._link:
+            if self._guard is not None and msg["type"] in ("move", "home"):
+                # a move's reply comes after one period, a home's when the robot is straight
+                allow_s = self.dt_s if msg["type"] == "move" else timeout_s
+                self._guard.expect(self._token + 1, allow_s)
+            elif self._guard is not None:
+                self._guard.disarm()
+            return self._exchange(msg, timeout_s)
+
+    def _exchange(self, msg: dict, timeout_s: float) -> dict:
+        """:meth:`_request`'s send and receive, with the link held."""
         if self._sock is None:
             raise ConnectionError(f"not connected to the robot server at {self.host}:{self.port}"
                                   "; call reset() to connect and home")
         where = f"robot server at {self.host}:{self.port}"
-        timeout_s = self.read_timeout_s if timeout_s is None else timeout_s
-        if self._armed:
-            gap_s = time.monotonic() - self._reply_s
-            if gap_s > self.max_gap_s:
-                t_s = self.last_reply["t_s"] if self.last_reply else None
-                self.max_gap_s, self.max_gap_where = gap_s, f"before {msg['type']} at t={t_s} s"
+        for token, silence_ms in self._guard.reports() if self._guard is not None else ():
+            if token == self._token and self._armed:  # no request since: the robot held
+                self._stalled(silence_ms)
+        self._token += 1
+        self.timing.request(msg["type"], time.monotonic(), self._reply_s if self._armed else None,
+                            self.last_reply["t_s"] if self.last_reply else None)
         try:
             self._sock.settimeout(timeout_s)
             self._sock.sendall(P.encode(msg))
@@ -273,6 +283,8 @@ class RemotePlant(Plant):
         self._reply_s = time.monotonic()
         if msg["type"] in ("move", "home") and reply["type"] == "read":
             self._armed = True
+            if self._guard is not None:
+                self._guard.arm(self._token)
         elif msg["type"] in ("stop", "scene"):  # both stop the motors
             self._armed = False
         if reply["type"] == "error":

@@ -30,7 +30,9 @@ MAX_SEED = 2**63 - 1
 ROUNDOFF_MM = 1e-9
 
 REQUEST_TYPES = ("hello", "home", "move", "read", "stop", "scene")
-REPLY_TYPES = ("hello", "read", "scene", "error")
+REPLY_TYPES = ("hello", "read", "scene", "stop", "error")
+# a hello's role: "control" claims the robot; "guard" may only send stop (section 5)
+ROLES = ("control", "guard")
 # scene names a ``scene`` request may carry (madqn.robot.scene.SCENES); a robot that cannot
 # model one of them answers ``unsupported``
 SCENE_NAMES = ("free", "foam", "rod")
@@ -44,6 +46,7 @@ ERROR_CODES: dict[str, bool] = {
     "rate_limited": True,  # too many failed hellos from this peer IP; retry later
     "busy": True,  # another client controls the robot
     "hello_required": False,  # a command before a successful hello
+    "guard_only": False,  # a guard connection sent something other than stop
     "not_homed": False,  # move or read before the session's first home
     "unknown_type": False,
     "bad_field": False,  # missing field, wrong type, non-finite number
@@ -148,6 +151,7 @@ class Request:
     version: int | None = None
     token: str | None = None
     client: str | None = None
+    role: str = "control"
     dq_mm: tuple[float, float] | None = None
     clamp: bool = False
     reset: bool = False
@@ -167,8 +171,12 @@ def parse_request(msg: dict[str, Any]) -> Request:
         version = msg.get("version")
         if isinstance(version, bool) or not isinstance(version, int):
             raise MessageError("bad_field", f'"version" must be an integer, got {version!r}')
+        role = _optional(msg, "role", str) or "control"
+        if role not in ROLES:
+            raise MessageError("bad_field", f'"role" must be one of {", ".join(ROLES)}, '
+                               f"got {role!r}")
         return Request(kind, version=version, token=_optional(msg, "token", str),
-                       client=_optional(msg, "client", str))
+                       client=_optional(msg, "client", str), role=role)
     if kind == "move":
         dq = _vector(msg, "dq_mm", 2)
         return Request(kind, dq_mm=(dq[0], dq[1]), clamp=bool(_optional(msg, "clamp", bool)))
@@ -199,8 +207,15 @@ def _parse_scene(msg: dict[str, Any]) -> Request:
 
 
 # -- message builders (both sides use these, so field names live in one place) -----------
-def hello_request(token: str | None = None, client: str = "madqn") -> dict[str, Any]:
-    return {"type": "hello", "version": PROTOCOL_VERSION, "token": token, "client": client}
+def hello_request(token: str | None = None, client: str = "madqn", role: str = "control"
+                  ) -> dict[str, Any]:
+    return {"type": "hello", "version": PROTOCOL_VERSION, "token": token, "client": client,
+            "role": role}
+
+
+def stop_reply() -> dict[str, Any]:
+    """The reply to a guard connection's ``stop``: the motors are stopped."""
+    return {"type": "stop", "motors_stopped": True}
 
 
 def hello_reply(robot: str, limits: dict[str, float], watchdog_ms: float,
@@ -233,6 +248,27 @@ def scene_request(payload_g: float = 0.0, scene: str = "free",
     """Ask for a payload (g), scene name and scene keyword arguments from the next reset."""
     return {"type": "scene", "payload_g": float(payload_g), "scene": scene,
             "params": {} if params is None else params}
+
+
+def check_scene_request(payload_g: float, scene: str, params: dict | None) -> None:
+    """A client's check of what it will ask for: ValueError for a bad payload or scene
+    name, TypeError for ``params`` that are not JSON-able."""
+    if not (isinstance(payload_g, int | float) and math.isfinite(payload_g) and payload_g >= 0):
+        raise ValueError(f"payload_g must be finite and >= 0 g, got {payload_g!r}")
+    if scene not in SCENE_NAMES:
+        raise ValueError(f"unknown scene {scene!r}; valid names: {', '.join(SCENE_NAMES)}")
+    try:
+        encode(scene_request(payload_g, scene, params))
+    except TypeError as exc:
+        raise TypeError(f"scene_params must be JSON-able: {exc}") from None
+
+
+def robot_identity(hello: dict[str, Any]) -> dict[str, Any]:
+    """What tells a served robot from any other, from its hello reply: its ``identity``
+    (name, serial, segment length, calibration hash) and ``limits``; a server that sends
+    no identity is known by its ``robot`` name."""
+    return {"identity": hello.get("identity") or {"name": hello.get("robot")},
+            "limits": hello["limits"]}
 
 
 def scene_reply(payload_g: float, scene: str, params: dict[str, Any]) -> dict[str, Any]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import hmac
 import ipaddress
+import socket
 import ssl
 import threading
 import time
@@ -148,3 +149,27 @@ class AuthGate:
                                  if self._tries(k, now) < self.burst}
         time.sleep(self.fail_delay_s)
         return "wrong", tries - 1.0
+
+
+def client_handshake(context: ssl.SSLContext, sock: socket.socket, host: str, port: int,
+                     tls_ca: str | None, tls_fingerprint: str | None) -> ssl.SSLSocket:
+    """TLS over a client's ``sock``: chain and host name (``tls_ca``) and/or the pin
+    checked; a :class:`ConnectionError` saying which failed."""
+    where = f"robot server at {host}:{port}"
+    tls = None
+    try:
+        tls = context.wrap_socket(sock, server_hostname=host if context.check_hostname else None)
+        if tls_fingerprint is not None:
+            check_pin(tls, tls_fingerprint)
+        return tls
+    except ssl.SSLCertVerificationError as exc:
+        (tls or sock).close()
+        trust = " and ".join(x for x in (tls_ca and f"tls_ca {tls_ca}",
+                                         tls_fingerprint and "tls_fingerprint") if x)
+        raise ConnectionError(f"TLS: the {where} presented a certificate that {trust} does "
+                              f"not trust: {getattr(exc, 'verify_message', '') or exc}"
+                              ) from None
+    except (ssl.SSLError, OSError) as exc:
+        sock.close()
+        raise ConnectionError(f"TLS handshake with the {where} failed (does it run with "
+                              f"--tls-cert?): {exc}") from None

@@ -46,6 +46,7 @@ class _Conn:
     peer: str
     opened_s: float
     controlling: bool = False
+    guard: bool = False  # a hello with role "guard": may only send stop
     homed: bool = False  # each session starts with a home: the client cannot know q before
     last_msg_s: float = 0.0
     # a watchdog or fault stop not yet cleared by a home: reported in every reply
@@ -208,7 +209,7 @@ class RobotServer:
             waits = [0.5]  # poll for server shutdown
             if conn.controlling and not self.motors_stopped:
                 waits.append(conn.last_msg_s + self.watchdog_s - now)
-            if not conn.controlling:
+            if not conn.controlling and not conn.guard:
                 waits.append(conn.opened_s + self.hello_timeout_s - now)
             if in_frame or buf:
                 waits.append(frame_deadline - now)
@@ -233,7 +234,8 @@ class RobotServer:
                 now - conn.last_msg_s >= self.watchdog_s:
             self._stop(f"watchdog: nothing from {conn.peer} for "
                        f"{1000 * (now - conn.last_msg_s):.0f} ms", conn, "watchdog")
-        if not conn.controlling and now - conn.opened_s >= self.hello_timeout_s:
+        if not (conn.controlling or conn.guard) and \
+                now - conn.opened_s >= self.hello_timeout_s:
             raise _Hangup(f"no hello within {self.hello_timeout_s:g} s")
         if frame_deadline is not None and now >= frame_deadline:
             raise P.FrameError("bad_frame", f"frame incomplete after {self.frame_timeout_s:g} s")
@@ -244,6 +246,13 @@ class RobotServer:
             req = P.parse_request(msg)
             if req.type == "hello":
                 return self._hello(conn, req)
+            if conn.guard:
+                if req.type != "stop":
+                    raise P.MessageError("guard_only", f'a guard connection may only send "stop",'
+                                         f' not "{req.type}"')
+                self._stop(f"stop from the guard of {self.controller}: its control loop was "
+                           "silent")
+                return P.stop_reply()
             if not conn.controlling:
                 raise P.MessageError("hello_required", f'send "hello" before "{req.type}"')
             if req.type in ("move", "read") and not conn.homed:
@@ -269,6 +278,11 @@ class RobotServer:
                 log.warning("%s: failed hello, missing or wrong token (%d more tries from %s "
                             "before it is rate-limited)", conn.peer, int(n), ip)
                 raise P.MessageError("unauthorized", "missing or wrong token")
+        if req.role == "guard" and not conn.controlling:
+            conn.guard = True
+            log.info("%s guards %s for %s", conn.peer, self.robot.name, self.controller)
+            return P.hello_reply(self.robot.name, self.robot.limits(), 1000 * self.watchdog_s,
+                                 self.security, self.identity)
         with self._lock:
             if self.controller is not None and not conn.controlling:
                 raise P.MessageError("busy", f"robot is controlled by {self.controller}; "

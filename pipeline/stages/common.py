@@ -122,10 +122,13 @@ class StageContext:
 
     def close_plants(self) -> None:
         for p in self._plants:
-            gap_s = getattr(p, "max_gap_s", None)  # a robot link's longest armed silence
-            if gap_s is not None and gap_s > self.meta.get("link_worst_gap_ms", 0.0) / 1000:
-                self.meta["link_worst_gap_ms"] = round(1000 * gap_s, 1)
-                self.meta["link_worst_gap_where"] = p.max_gap_where
+            timing = getattr(p, "timing", None)  # a robot link's (madqn.hardware.guard)
+            if timing is not None and \
+                    timing.max_gap_s > self.meta.get("link_worst_gap_ms", 0.0) / 1000:
+                self.meta["link_worst_gap_ms"] = round(1000 * timing.max_gap_s, 1)
+                self.meta["link_worst_gap_where"] = timing.max_gap_where
+            if timing is not None and timing.stalls:  # the guard's stops
+                self.meta["link_stalls"] = self.meta.get("link_stalls", 0) + len(timing.stalls)
             p.close()
         self._plants = []
 
@@ -188,6 +191,10 @@ class StageContext:
         if "link_worst_gap_ms" in self.meta:
             log.info("[%s] robot link: longest silence while commanded %.1f ms (%s)", self.name,
                      self.meta["link_worst_gap_ms"], self.meta["link_worst_gap_where"])
+        if self.meta.get("link_stalls"):
+            log.warning("[%s] robot link: the loop stalled %d times; each time the robot was "
+                        "told to hold (stop) before its watchdog", self.name,
+                        self.meta["link_stalls"])
         if meta and self._mcap is not None:
             raise ValueError(f"stage {self.name} returned meta {sorted(meta)} after its log "
                              "was opened; set ctx.meta before the first recorder() call")
