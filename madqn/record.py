@@ -318,3 +318,31 @@ def read_metadata(path: str | os.PathLike, recover: bool = False) -> dict[str, A
         out["condition_order"] = orjson.loads(records["order"]["conditions"])
     out.update({k: orjson.loads(v) for k, v in run.items()})
     return out
+
+
+class FileCheckpoints:
+    """A run's checkpoints (:mod:`madqn.checkpoint`) in one file, replaced atomically at
+    every save (written beside it, then renamed), so a run killed while saving keeps the
+    previous one; read with ``torch.load(..., weights_only=True)``."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+
+    def load(self) -> dict | None:
+        import torch
+
+        if not self.path.exists():
+            return None
+        try:
+            return torch.load(self.path, weights_only=True)
+        except Exception as exc:  # torch's errors for a damaged file do not name it
+            raise RuntimeError(f"cannot read the checkpoint {self.path} ({type(exc).__name__}: "
+                               f"{exc}); delete it to start the run afresh") from exc
+
+    def save(self, state: dict) -> None:
+        import torch
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        torch.save(state, tmp)
+        os.replace(tmp, self.path)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from madqn.agents.base import Controller
+from madqn.checkpoint import Checkpoints, resume_run, run_state
 from madqn.loop import (
     EPISODE_COLUMNS,
     LOOP_TIME_S,
@@ -53,7 +54,8 @@ def run_episodes(plants: Sequence[Plant], controller: Controller, target_mm,
                  recorder: Recorder | Sequence[Recorder | None] | None = None,
                  max_steps: int = MAX_STEPS, progress: bool | None = None,
                  seeds: Sequence[int] | None = None, episode_offset: int = 0,
-                 termination: str = "counted") -> RunResult:
+                 termination: str = "counted", checkpoints: Checkpoints | None = None
+                 ) -> RunResult:
     """Point-reaching episodes to ``target_mm`` ((2,) or per seed (S, 2)), mm.
 
     Plants are reset once (``seeds``, default the controller's seeds) and sent home
@@ -61,6 +63,10 @@ def run_episodes(plants: Sequence[Plant], controller: Controller, target_mm,
     ``termination`` is the :class:`madqn.task.Termination` reading) or after
     ``max_steps`` (truncated). A seed that has run ``n_episodes`` idles. ``shield`` and
     ``recorder``: one for every seed slot, or a sequence with one per slot.
+
+    ``checkpoints`` (one seed slot only: a robot): the run's state is saved after every
+    finished episode and, if one was saved, the run goes on from it (the earlier rows are
+    recorded again); see :mod:`madqn.checkpoint`.
     """
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
@@ -69,7 +75,11 @@ def run_episodes(plants: Sequence[Plant], controller: Controller, target_mm,
     target = np.broadcast_to(np.asarray(target_mm, dtype=float), (n, 2)).copy()
     term = Termination(n=n, max_steps=max_steps, mode=termination)
     done_eps, step_no = np.zeros(n, int), np.zeros(n, int)
-    active, stats = np.ones(n, bool), EpisodeStats(n)
+    if checkpoints is not None:
+        done_eps[:] = resume_run(checkpoints, loop)
+    active, stats = done_eps < n_episodes, EpisodeStats(n)
+    for s in np.flatnonzero(~active):
+        loop.plants[s].hold()  # resumed after its last episode: nothing left to command
     with progress_bar(progress, n * n_episodes, f"{controller.kind} episodes") as advance:
         while active.any():
             error, rewards, terminated, truncated = loop.step(
@@ -87,6 +97,8 @@ def run_episodes(plants: Sequence[Plant], controller: Controller, target_mm,
                 active[s] = done_eps[s] < n_episodes
                 if not active[s]:
                     loop.plants[s].hold()  # its run is over: nothing commands it from here
+                if checkpoints is not None:
+                    checkpoints.save(run_state(loop, int(done_eps[s])))
                 advance()
             term.reset(ended)
     return loop.result()
@@ -162,11 +174,12 @@ def run_trajectory(plants: Sequence[Plant], controller: Controller, path_mm,
 def train(controller: Controller, plants: Sequence[Plant], target_mm, n_episodes: int,
           shield: ShieldConfig = OFF, progress: bool | None = None,
           recorder: Recorder | None = None, seeds: Sequence[int] | None = None,
-          termination: str = "counted") -> RunResult:
-    """Train with exploration and one learning step per control step (Algorithm 1)."""
+          termination: str = "counted", checkpoints: Checkpoints | None = None) -> RunResult:
+    """Train with exploration and one learning step per control step (Algorithm 1);
+    ``checkpoints``: resume and checkpoint at every finished episode (:func:`run_episodes`)."""
     return run_episodes(plants, controller, target_mm, n_episodes, shield=shield, learn=True,
                         explore=True, recorder=recorder, progress=progress, seeds=seeds,
-                        termination=termination)
+                        termination=termination, checkpoints=checkpoints)
 
 
 @dataclass

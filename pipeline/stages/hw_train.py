@@ -6,6 +6,10 @@ Training shields with the paper's K and beta (:func:`training_shield`), so the t
 ``shield.K_mm`` and ``shield.beta`` that experiments and sweeps vary do not retrain it.
 """
 
+import shutil
+from pathlib import Path
+
+from madqn.record import FileCheckpoints
 from madqn.run import train
 from madqn.shield import OFF, ShieldConfig
 from pipeline.stages.common import StageContext, load_checkpoint, make_controller, termination
@@ -24,6 +28,9 @@ def upstream(cfg) -> list[str]:
 def compute(ctx: StageContext) -> dict:
     opts = ctx.cfg.hw_train
     ctx.meta.update(target_mm=list(opts.target_mm), init=opts.init)
+    # on a robot, every finished episode is kept: a rerun after a lost link goes on from it
+    resume = Path(ctx.cfg.cache.dir) / ctx.name / f"{ctx.key}.resume"
+    on_robot = ctx.cfg.plant.kind == "remote"
     for agent in (ctx.cfg.agent, ctx.cfg.baseline_dqn):
         label = agent.kind
         if opts.init == "sim":
@@ -35,9 +42,11 @@ def compute(ctx: StageContext) -> dict:
                     shield=training_shield(ctx.cfg) if opts.shield else OFF, seeds=ctx.seeds,
                     termination=termination(ctx.cfg),
                     recorder=ctx.recorder(total_episodes=int(opts.episodes) * len(ctx.seeds),
-                                          **tags))
+                                          **tags),
+                    checkpoints=FileCheckpoints(resume / f"{label}.pt") if on_robot else None)
         ctx.add(res, **tags)
         ctrl.save(ctx.workdir / f"{label}.pt")
+    shutil.rmtree(resume, ignore_errors=True)  # the stage's entry holds it all now
     return {}
 
 
