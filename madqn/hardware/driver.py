@@ -103,9 +103,11 @@ def clamp_to_disk(q_mm: np.ndarray, q_limit_mm: float, per_motor: bool = False
 class Robot(ABC):
     """What a lab implements for its hardware: motors plus tip tracker.
 
-    The server calls these from one thread at a time and has already checked every
-    command against :meth:`limits`; methods block until the motion is done and the
-    sample is taken.
+    The server calls these one at a time (under one lock) but not always from the same
+    thread (each connection has its own; a guard's ``stop`` comes on its own); it has
+    checked every increment against ``max_step_mm`` and, unless the client asked for
+    clamping, the cable limit (:meth:`move`). Methods block until the motion is done and
+    the sample is taken.
     """
 
     name: str = "robot"
