@@ -67,36 +67,6 @@ def apply(cfg: DictConfig, values: dict[str, float]) -> DictConfig:
     return out
 
 
-def evaluate(cfg: DictConfig) -> dict[str, list[float]]:
-    """KMOC's RMS (mm) per observation and seed on ``cfg``: the 3-D step (``kind: kmoc``)
-    on the twin's circle and square under the payload stage's 30 g and on the tube's under
-    the nitinol stage's 10 g, built as those stages build them. No training."""
-    from madqn.plant import make_plant
-    from madqn.run import Condition, run_stacked, run_trajectory
-    from pipeline.results.seed_metrics import track_rms_per_seed
-    from pipeline.stages.common import make_controller, make_plants, path_of, shield_on
-
-    seeds = [int(cfg.seed) + i for i in range(int(cfg.seeds))]
-    n, kmoc = len(seeds), OmegaConf.merge(cfg.baseline_kmoc, {"kind": "kmoc"})
-    tube_params = OmegaConf.to_container(cfg.nitinol.robot)
-    tube = make_plant("nitinol", **tube_params)
-    geometry = {"length_mm": float(tube.length_mm), "r_mm": float(tube.r_mm)}
-    runs = [(cfg.trajectory.paths, cfg.trajectory.lead_in_steps, None,
-             dict(payload_g=float(cfg.payload.trajectory_payload_g))),
-            (cfg.nitinol.paths, cfg.nitinol.lead_in_steps, geometry,
-             dict(model="nitinol", params=tube_params, payload_g=float(cfg.nitinol.payload_g)))]
-    out = []
-    for paths, lead_in, geom, plants in runs:
-        conds = [Condition(make_plants(cfg, n, **plants), make_controller(kmoc, n, seeds, geom),
-                           path_of(paths[shape]), shield_on(cfg), seeds=seeds)
-                 for shape in ("circle", "square")]
-        for res in run_stacked(run_trajectory, conds, max_slots=int(cfg.stack_slots),
-                               lead_in_steps=int(lead_in)):
-            out.append(track_rms_per_seed(res.steps).sort_index().tolist())
-    ids = observations(cfg)["ids"]
-    return dict(zip(ids, out, strict=True))
-
-
 def point_cfg(cfg: DictConfig, wave: int, index: int) -> DictConfig:
     """``cfg`` with ``consistent.wave``/``index`` set (the point's stage run)."""
     out = copy.deepcopy(cfg)

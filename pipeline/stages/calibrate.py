@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from madqn.calibration import Calibration, Excitation, calibrate, run_excitation
+from madqn.calibration import Calibration, Excitation, FitError, calibrate, run_excitation
 from pipeline.engine.context import StageContext
 from pipeline.engine.plants import EFFECT_KEYS, make_plants
 
@@ -36,11 +36,12 @@ def recorded_log(cfg: DictConfig) -> Path:
 
 
 def key_extra(cfg) -> dict:
-    """A recording keys by its bytes; a robot is measured afresh on every run."""
+    """A recording keys by its bytes (no robot is asked); a robot is measured afresh on
+    every run."""
     if cfg.source.kind == "recorded":
         f = recorded_log(cfg)
         return {"recording": hashlib.sha256(f.read_bytes()).hexdigest()[:16] if f.exists()
-                else "missing"}
+                else "missing", "served_robot": None}
     if cfg.plant.kind == "remote":
         return {"session": time.time_ns()}
     return {}
@@ -75,7 +76,14 @@ def compute(ctx: StageContext) -> dict:
 
         log = run_excitation(lambda g: make_plants(cfg, 1, payload_g=g)[0], design, on_step)
     t0 = time.time()
-    cal = calibrate(log, base_params(cfg))
+    try:
+        cal = calibrate(log, base_params(cfg))
+    except FitError as exc:
+        if cfg.source.kind != "recorded":  # the cache keeps the failed run's log there
+            kept = Path(cfg.cache.dir) / ctx.name / f"{ctx.key}.failed.mcap"
+            exc.advice += (f"; the run's log is {kept}: copy it to DIR/calibrate/run.mcap "
+                           "and refit with source=recorded source.dir=DIR (docs/calibration.md)")
+        raise
     fit_s = time.time() - t0
     out = cal.to_dict()
     diagnostics = out.pop("diagnostics")

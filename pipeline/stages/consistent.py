@@ -15,8 +15,12 @@ import shutil
 import time
 from pathlib import Path
 
+from omegaconf import DictConfig, OmegaConf
+
+from pipeline.engine.context import StageContext
+from pipeline.engine.plants import make_plants
 from pipeline.results import consistent_match as cm
-from pipeline.stages.common import StageContext
+from pipeline.stages.common import make_controller, path_of, shield_on
 
 CONFIG = ("seeds", "seed", "stack_slots", "consistent", "robot", "plant", "effects",
           "scene.gravity", "baseline_kmoc", "shield", "payload", "trajectory", "nitinol")
@@ -80,6 +84,35 @@ def _ensure_member(cfg) -> dict:
     return out
 
 
+def evaluate(cfg: DictConfig) -> dict[str, list[float]]:
+    """KMOC's RMS (mm) per observation and seed on ``cfg``: the 3-D step (``kind: kmoc``)
+    on the twin's circle and square under the payload stage's 30 g and on the tube's under
+    the nitinol stage's 10 g, built as those stages build them. No training."""
+    from madqn.plant import make_plant
+    from madqn.run import Condition, run_stacked, run_trajectory
+    from pipeline.results.seed_metrics import track_rms_per_seed
+
+    seeds = [int(cfg.seed) + i for i in range(int(cfg.seeds))]
+    n, kmoc = len(seeds), OmegaConf.merge(cfg.baseline_kmoc, {"kind": "kmoc"})
+    tube_params = OmegaConf.to_container(cfg.nitinol.robot)
+    tube = make_plant("nitinol", **tube_params)
+    geometry = {"length_mm": float(tube.length_mm), "r_mm": float(tube.r_mm)}
+    runs = [(cfg.trajectory.paths, cfg.trajectory.lead_in_steps, None,
+             dict(payload_g=float(cfg.payload.trajectory_payload_g))),
+            (cfg.nitinol.paths, cfg.nitinol.lead_in_steps, geometry,
+             dict(model="nitinol", params=tube_params, payload_g=float(cfg.nitinol.payload_g)))]
+    out = []
+    for paths, lead_in, geom, plants in runs:
+        conds = [Condition(make_plants(cfg, n, **plants), make_controller(kmoc, n, seeds, geom),
+                           path_of(paths[shape]), shield_on(cfg), seeds=seeds)
+                 for shape in ("circle", "square")]
+        for res in run_stacked(run_trajectory, conds, max_slots=int(cfg.stack_slots),
+                               lead_in_steps=int(lead_in)):
+            out.append(track_rms_per_seed(res.steps).sort_index().tolist())
+    ids = cm.observations(cfg)["ids"]
+    return dict(zip(ids, out, strict=True))
+
+
 def compute(ctx: StageContext) -> dict:
     from pipeline.figures import fig_consistent
     from pipeline.results import consistent as tables
@@ -91,7 +124,7 @@ def compute(ctx: StageContext) -> dict:
         wave, index = int(cfg.consistent.wave), int(cfg.consistent.index)
         values = cm.point_values(cfg, wave, index)
         t0 = time.perf_counter()
-        rms = cm.evaluate(cm.apply(cfg, values))
+        rms = evaluate(cm.apply(cfg, values))
         return {"wave": wave, "index": index, "values": values, "rms_mm": rms,
                 "wall_s": round(time.perf_counter() - t0, 2), "files": []}
     if role == "member":
