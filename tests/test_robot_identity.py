@@ -17,8 +17,8 @@ from madqn.hardware.client import RemotePlant
 from madqn.hardware.driver import PlantRobot, Reading, Robot, file_sha256
 from madqn.hardware.server import RobotServer
 from madqn.plant import make_plant
-from pipeline.engine.runner import Resolver
 from pipeline.engine import plants as common
+from pipeline.engine.runner import Resolver
 
 pytestmark = pytest.mark.timeout(60)
 
