@@ -46,14 +46,6 @@ def fma32(typingctx, a, b, c):
 
 
 @njit(cache=True)
-def _relu_rows(out, n, r0, r1):
-    for r in range(r0, r1):
-        for j in range(out.shape[2]):
-            if out[n, r, j] < 0:  # -0.0 and NaN pass, as max(x, 0) lets NaN through
-                out[n, r, j] = 0
-
-
-@njit(cache=True)
 def _fma_rows(o, xr, w, k0, k1, n_out):
     """``o[j] = chain over k0 <= k < k1 of fma(xr[k], w[k], .)`` for one output row ``o``;
     ``w[k]`` is row k of the weights (a view), four steps per pass."""
