@@ -284,8 +284,10 @@ CLIENT = textwrap.dedent("""
 """)
 
 
+# a frozen client's robot is held by its link keeper (a process of its own) before the
+# watchdog would fire; the watchdog alone: tests/test_watchdog.py
 @pytest.mark.parametrize("sig, why", [(signal.SIGKILL, "disconnected"),
-                                      (signal.SIGSTOP, "watchdog")])
+                                      (signal.SIGSTOP, "stop from the guard")])
 def test_client_killed_mid_trajectory_stops_the_motors(server, sig, why):
     proc = subprocess.Popen([sys.executable, "-c", CLIENT, str(server.address[1])])
     try:

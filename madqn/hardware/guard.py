@@ -27,6 +27,7 @@ import subprocess
 import sys
 import threading
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -155,6 +156,8 @@ class Keeper:
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
         self._in, self._out = self._proc.stdin.fileno(), self._proc.stdout.fileno()
         self._pending = b""
+        # a client dropped without close() still ends its keeper and its pipes
+        self._shutdown = weakref.finalize(self, _end_keeper, self._proc)
         try:
             self._send(json.dumps({**link, "budget_s": self.budget_s}))
             line = self._first_line(timeout_s)
@@ -215,15 +218,18 @@ class Keeper:
         return out
 
     def close(self) -> None:
-        if self._proc.poll() is None:
-            self._proc.stdin.close()  # EOF: the keeper closes its connection and exits
-            try:
-                self._proc.wait(timeout=2.0)
-            except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait()
-        for f in (self._proc.stdin, self._proc.stdout):
-            f.close()
+        self._shutdown()
+
+
+def _end_keeper(proc: subprocess.Popen) -> None:
+    """EOF on its stdin: the keeper closes its connection and exits."""
+    proc.stdin.close()
+    try:
+        proc.wait(timeout=2.0)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+    proc.stdout.close()
 
 
 @dataclass
