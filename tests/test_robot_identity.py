@@ -124,3 +124,18 @@ def test_the_in_process_twin_asks_no_robot(make_cfg):
     resolver = Resolver(cfg)
     resolver.key("trajectory")
     assert "served_robot" not in resolver.inputs["trajectory"][1]
+
+
+def test_a_remote_stages_log_names_the_robot(make_cfg, tmp_path):
+    from madqn.record import read_metadata
+
+    common._ROBOTS.clear()
+    with served("lab-7") as srv:
+        cfg = make_cfg("stage=trajectory", "profile=smoke", "plant=remote", "seeds=1",
+                       f"plant.port={srv.address[1]}", f"cache.dir={tmp_path}",
+                       "trajectory.shapes=[circle]")
+        ctx = common.StageContext("trajectory", cfg, tmp_path, {}, "k", {})
+        ctx.recorder(condition="x")
+        ctx.finish(None)
+    meta = read_metadata(tmp_path / "run.mcap")
+    assert meta["served_robot"]["identity"]["serial"] == "lab-7"

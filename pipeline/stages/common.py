@@ -104,7 +104,7 @@ class StageContext:
             self._mcap = McapRecorder(
                 self.workdir / "run.mcap", source=source or plant_source(self.cfg),
                 metadata={"config": self.config, "cache_key": self.key, "stage": self.name,
-                          "meta": self.meta}, scene=scene,
+                          "meta": self.meta, **robot_key(self.cfg)}, scene=scene,
                 viz_every=int(self.cfg.cache.viz_every))
         progress = (Progress(self.name, str(tags.get("condition", "")), total_episodes,
                              total_steps) if progress_wanted() else None)
