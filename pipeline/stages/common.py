@@ -287,7 +287,7 @@ def robot_key(cfg: DictConfig) -> dict:
     link = remote_link(cfg)
     key = tuple(sorted(link.items()))
     if key not in _ROBOTS:
-        plant = make_plant("remote", **link)
+        plant = make_plant("remote", **link, stall_s=None)  # a hello only: nothing to guard
         try:
             plant.connect()
             _ROBOTS[key] = plant.identity
