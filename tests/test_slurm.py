@@ -98,7 +98,7 @@ def test_cluster_sweep_equals_local_run(cluster, make_cfg, tmp_path):
 
 
 def test_failed_job_reports_stage_error_and_log_path(cluster, tmp_path):
-    # a robot server that does not answer: the stage fails on the node
+    # a robot server that does not answer: the stage fails on the node, before computing
     proc = _multirun(cluster, tmp_path, "stage=hw_train", "profile=smoke", "jobs=1",
                      "seeds=1", "plant=remote", "plant.port=9", "plant.connect_timeout_s=1",
                      f"cache.dir={tmp_path}/cache")
@@ -108,7 +108,8 @@ def test_failed_job_reports_stage_error_and_log_path(cluster, tmp_path):
     assert "ConnectionError: cannot reach the robot server at 127.0.0.1:9" in err
     assert "madqn/hardware/client.py" in err  # the stage's traceback, not only submitit's
     log = Path(re.search(r"job log \(stage output\): (\S+)", err).group(1))
-    assert log.is_file() and "[hw_train] computing" in log.read_text()
+    # the stage asks the robot for its identity before its cache key: it fails there
+    assert log.is_file() and "[hw_train] computing" not in log.read_text()
     errors = Path(re.search(r"job errors: (\S+)", err).group(1))
     assert "ConnectionError" in errors.read_text()
 
