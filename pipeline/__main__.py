@@ -94,5 +94,13 @@ def _subcommand(name: str):
 if __name__ == "__main__":
     sub = _subcommand(sys.argv[1]) if len(sys.argv) > 1 else None
     if sub is not None:
-        sys.exit(sub(sys.argv[2:]))
+        from madqn.hardware.errors import RemoteError
+
+        try:
+            sys.exit(sub(sys.argv[2:]))
+        except (ConnectionError, RemoteError) as exc:  # a remote stage's key asks the robot
+            port = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("plant.port=")),
+                        "5555")
+            print(f"error: the robot link: {exc}\n  {_link_hint(exc, port)}", file=sys.stderr)
+            sys.exit(EXIT_LINK)
     main()

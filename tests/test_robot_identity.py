@@ -139,3 +139,20 @@ def test_a_remote_stages_log_names_the_robot(make_cfg, tmp_path):
         ctx.finish(None)
     meta = read_metadata(tmp_path / "run.mcap")
     assert meta["served_robot"]["identity"]["serial"] == "lab-7"
+
+
+def test_why_on_a_robot_that_does_not_answer_is_the_two_line_error():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    port = free_port()
+    out = subprocess.run([sys.executable, "-m", "pipeline", "why", "stage=trajectory",
+                          "plant=remote", "seeds=1", f"plant.port={port}",
+                          "plant.connect_timeout_s=0.5"], capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parents[1], timeout=120)
+    assert out.returncode == 3 and "Traceback" not in out.stderr, out.stderr[-2000:]
+    first, second = out.stderr.strip().splitlines()[-2:]
+    assert first.startswith(f"error: the robot link: cannot reach the robot server at "
+                            f"127.0.0.1:{port}")
+    assert f"--port {port}" in second
