@@ -104,11 +104,17 @@ class StageContext:
             self._mcap = McapRecorder(
                 self.workdir / "run.mcap", source=source or plant_source(self.cfg),
                 metadata={"config": self.config, "cache_key": self.key, "stage": self.name,
-                          "meta": self.meta, **robot_key(self.cfg)}, scene=scene,
+                          "meta": self.meta, **self._robot()}, scene=scene,
                 viz_every=int(self.cfg.cache.viz_every))
         progress = (Progress(self.name, str(tags.get("condition", "")), total_episodes,
                              total_steps) if progress_wanted() else None)
         return TaggedRecorder(self._mcap, {"stage": self.name, **tags}, progress)
+
+    def _robot(self) -> dict:
+        """The served robot for the log's metadata (``robot_key``; a stage that reads no
+        plant, such as sim_train on the CC model, has none: its config holds only the
+        plant's volatile keys)."""
+        return robot_key(self.cfg) if "kind" in self.cfg.get("plant", {}) else {}
 
     def plants(self, **condition) -> list[Plant]:
         """One plant per seed for a condition (``make_plants`` keywords).
