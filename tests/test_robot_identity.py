@@ -18,6 +18,7 @@ from madqn.hardware.driver import PlantRobot, Reading, Robot, file_sha256
 from madqn.hardware.server import RobotServer
 from madqn.plant import make_plant
 from pipeline.engine import plants as common
+from pipeline.engine.context import StageContext
 from pipeline.engine.runner import Resolver
 
 pytestmark = pytest.mark.timeout(60)
@@ -134,7 +135,7 @@ def test_a_remote_stages_log_names_the_robot(make_cfg, tmp_path):
         cfg = make_cfg("stage=trajectory", "profile=smoke", "plant=remote", "seeds=1",
                        f"plant.port={srv.address[1]}", f"cache.dir={tmp_path}",
                        "trajectory.shapes=[circle]")
-        ctx = common.StageContext("trajectory", cfg, tmp_path, {}, "k", {})
+        ctx = StageContext("trajectory", cfg, tmp_path, {}, "k", {})
         ctx.recorder(condition="x")
         ctx.finish(None)
     meta = read_metadata(tmp_path / "run.mcap")
