@@ -28,7 +28,7 @@ def test_the_readme_counts_are_the_tables_counts():
     found = re.search(r"are (\d+) sensitivity rows", readme)
     assert found, "the Results paragraph counts the sensitivity rows"
     assert int(found.group(1)) == counted["sensitivity"]
-    found = re.search(r"Of its (\d+) reported numbers, (\d+) are reproduced .*?, (\d+) deviate "
+    found = re.search(r"Of its (\d+) reported numbers, (\d+) are reproduced .*?, (\d+) deviates? "
                       r".*?, (\d+) are inconclusive, (\d+) are contradicted and (\d+) take no "
                       r"ratio", readme)
     assert found, "the Results paragraph counts the reported numbers by verdict"
@@ -46,3 +46,17 @@ def test_the_readme_says_when_its_rules_were_set():
     assert "docs/readings.md#when-each-rule-was-set" in readme
     readings = (ROOT / "docs" / "readings.md").read_text()
     assert "\n## When each rule was set\n" in readings
+
+
+def test_the_readme_headline_and_its_kmoc_lines_are_the_tables():
+    readme = _readme()
+    counted = [r["verdict"] for r in _rows("claims.csv") if r["counted"] == "claim"]
+    c = Counter(counted)
+    assert (f"of the paper's {len(counted)} statements, {c['holds']} hold, "
+            f"{c['inconclusive']} are inconclusive and {c['contradicted']} are contradicted"
+            in readme)
+    md = (ROOT / "figures" / "results.md").read_text()
+    lines = [line[2:] for line in md.splitlines() if line.startswith("- Under KMOC's")]
+    assert len(lines) == 4, "results.md gives the count under each KMOC reading"
+    for line in lines:
+        assert line in readme, f"the README lacks results.md's line {line!r}"
