@@ -59,8 +59,9 @@
 - claim: "hw_train: MADQN converges"
   reason: >-
     reading item 2 (8-output single agent) and the twin's assumptions (map): on the twin
-    the single agent converges too (all 5 seeds; tail error 0.23 mm over episodes 91-100,
-    MADQN 0.22 mm), though it needs more steps (the next claim holds: 6942 against 4998)
+    the single agent converges too (its final 10-episode rolling error 0.24 mm against
+    the 0.35 mm band, MADQN 0.23 mm; the per-seed margin lies below 0, contradicted),
+    though it needs more steps (the fewer-steps claim holds: 7601 against 5098)
 
 - claim: "payload point tracking improves with online steps"
   reason: >-
@@ -69,19 +70,20 @@
     episodes at 0, 10 and 30 g (seed-mean episode error 0.22-0.26 mm in episodes 1-5,
     0.19-0.23 mm in 16-20): 30 g moves the twin's tip by less than one 0.2 mm action, so
     online learning has little error to remove and the first-5 minus last-5 difference
-    (-0.001 to 0.024 mm) does not leave the seeds' spread (inconclusive)
+    (0.010 to 0.019 mm) does not leave the seeds' spread (inconclusive)
 
 - claim: "MADQN beats KMOC: payload"
   reason: >-
     reading of KMOC (item 14): the 3-D step tracks the 30 g circle and square at
-    0.23-0.24 mm, MADQN's discrete 0.1-0.2 mm steps leave 0.26 mm; the paired interval
-    lies below 0 (contradicted). Against the open-loop reading MADQN wins (2.2 mm)
+    0.23-0.24 mm, MADQN's discrete 0.1-0.2 mm steps leave 0.27-0.28 mm; the paired
+    interval lies below 0 on the circle (contradicted) and straddles it on the square
+    (inconclusive). Against the open-loop reading MADQN wins (2.2 mm)
 
 - claim: "shielded MADQN beats kmoc: foam line y10"
   reason: >-
     reading of KMOC (item 14): on the y = 10 mm line KMOC's continuous steps follow the
-    foam at 0.21 mm, shielded MADQN at 0.25 mm; on y = 12 mm, where the foam presses
-    harder, MADQN wins (0.25 against 0.38 mm); against the open-loop reading MADQN wins
+    foam at 0.21 mm, shielded MADQN at 0.27 mm; on y = 12 mm, where the foam presses
+    harder, MADQN wins (0.26 against 0.38 mm); against the open-loop reading MADQN wins
     both (1.0-1.6 mm)
 
 - experiment: sim_train
@@ -120,8 +122,8 @@
 - claim: "foam: the (10, 16) error declines"
   reason: >-
     the foam assumptions (readings item 7, models.md): on the twin the (10, 16) episode
-    error has no trend over the 20 repeats (slope +0.005 mm per repeat, interval -0.016
-    to 0.026): most repeats end at 0.15-0.35 mm, with spikes to 0.6-1.7 mm at any repeat
+    error has no trend over the 20 repeats (slope +0.004 mm per repeat, interval -0.012
+    to 0.020): most repeats end at 0.15-0.35 mm, with spikes to 0.6-1.7 mm at any repeat
     (the largest at the 19th of one seed), not a start-up error that learning removes
 
 - claim: "tracking recovers after rod contact"
@@ -129,5 +131,6 @@
     reading item 6 (the rod presses with 2 N): on the twin the push barely moves the
     tracking error (2.5 s means 0.20-0.24 mm during both contacts against 0.23-0.25 mm
     before, with single spikes to 0.7 mm), so there is little to recover from: the RMS in
-    the 20 s after each contact (0.25 mm) equals that during it (0.24 mm) within the
-    seeds' spread (inconclusive)
+    the 20 s after each contact (0.25-0.26 mm) is no lower than that during it
+    (0.25 mm): after the first contact slightly higher (contradicted), after the second
+    within the seeds' spread (inconclusive)
