@@ -46,15 +46,14 @@
 - claim: "hw_train: MADQN trains in a third"
   reason: >-
     readings items 2 and 10 (8-output single agent; minutes as control steps): holding one
-    axis still, the single agent needs 1.39x MADQN's steps over 100 episodes, not 3x (the
+    axis still, the single agent needs 1.49x MADQN's steps over 100 episodes, not 3x (the
     measured compute, this host's wall clock, is the sensitivity row); the paper's 150 and 50 min are robot wall clock with its
     camera, link and learning between steps, which the twin does not have
 
 - claim: "sim_train: MADQN needs fewer steps"
   reason: >-
     reading item 2 (8-output single agent): holding one axis still, the single agent ends
-    its episodes sooner (54 steps per episode over episodes 91-100, MADQN 66; 7426 against
-    10230 steps over 100 episodes)
+    its episodes sooner (7387 against 10057 steps over 100 episodes)
 
 - claim: "hw_train: MADQN converges"
   reason: >-
@@ -100,7 +99,7 @@
   metric: control_time_min
   reason: >-
     reading item 10: ours are the training's control steps at the paper's 20 Hz (4.2 and
-    5.8 min), the paper's 50 and 150 min are robot wall clock with its camera, TCP link
+    6.3 min), the paper's 50 and 150 min are robot wall clock with its camera, TCP link
     and learning between steps, which the twin does not have
 
 - experiment: hw_train
