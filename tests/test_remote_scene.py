@@ -215,8 +215,6 @@ def test_scene_check_off_goes_on_in_the_robots_own_scene(caplog):
 
 def test_scene_check_is_a_pipeline_key(make_cfg):
     """The error's advice works from the command line: plant.scene_check=false."""
-    from pipeline.stages.common import make_plants
-
     assert make_plants(make_cfg("plant=remote", "seeds=1"), 1)[0].scene_check is True
     cfg = make_cfg("plant=remote", "seeds=1", "plant.scene_check=false")
     assert make_plants(cfg, 1)[0].scene_check is False
