@@ -1,6 +1,6 @@
 # The paper's numbers that depend only on the robot and its baseline, for the history
 # match of the twin (docs/readings.md item 21; pipeline/results/consistent_match.py reads
-# this file and nothing else of the paper's numbers). Nothing of MADQN enters.
+# this file and nothing else of the paper's numbers). Only the baseline's numbers enter.
 #
 #   z_mm:     the reported RMS tracking error of KMOC (one run on the real robot), mm
 #   section, figure, quote: where the paper reports it (seed-paper.tex)
@@ -47,7 +47,7 @@ observations:
     z_mm: 1.22
     section: IV-G
     figure: 12(a)
-    quote: "compared to the kinematics-based controller (circle: 0.41~ mm and square: 0.45~mm vs. circle: 1.22~mm, square: 2.14~mm)"
+    quote: "circle: 1.22~mm, square: 2.14~mm"
     reported: nitinol.kmoc.circle
     stage: nitinol
     condition: circle/kmoc (10 g)
@@ -57,7 +57,7 @@ observations:
     z_mm: 2.14
     section: IV-G
     figure: 12(b)
-    quote: "compared to the kinematics-based controller (circle: 0.41~ mm and square: 0.45~mm vs. circle: 1.22~mm, square: 2.14~mm)"
+    quote: "circle: 1.22~mm, square: 2.14~mm"
     reported: nitinol.kmoc.square
     stage: nitinol
     condition: square/kmoc (10 g)
