@@ -92,9 +92,10 @@ hm_launcher = hydra/launcher=$(LAUNCHER) $(launcher_defaults_$(LAUNCHER)) $(LAUN
 consistent: $(STAMP)
 	@set -e; w=1; while :; do \
 	  points=$$($(BIN)/python -m pipeline.results.consistent_match wave $$w $(hm_args)); \
-	  [ -n "$$points" ] || break; \
-	  $(slurm_env) $(BIN)/python -m pipeline -m stage=consistent $(hm_args) jobs=1 \
-	    consistent.wave=$$w consistent.index=$$points $(hm_launcher); \
+	  [ "$$points" != stop ] || break; \
+	  if [ -n "$$points" ]; then \
+	    $(slurm_env) $(BIN)/python -m pipeline -m stage=consistent $(hm_args) jobs=1 \
+	      consistent.wave=$$w consistent.index=$$points $(hm_launcher); fi; \
 	  w=$$((w + 1)); \
 	done; \
 	members=$$($(BIN)/python -m pipeline.results.consistent_match members $(hm_args)); \

@@ -96,13 +96,25 @@ def design(n: int, d: int, seed: int, box: np.ndarray | None = None,
     return lo + pts * (hi - lo)
 
 
-def refocus(unit: np.ndarray, keep: np.ndarray) -> np.ndarray | None:
-    """The region a wave left: the bounding box ``(2, d)`` of its points not implausible
-    (None when no point is)."""
-    kept = np.atleast_2d(unit)[np.asarray(keep, bool)]
+def refocus(unit: np.ndarray, keep: np.ndarray, box: np.ndarray | None = None
+            ) -> np.ndarray | None:
+    """The region a wave left (2, d): per input, the range of its points not implausible
+    widened on each side by ``(max - min) / (k - 1)`` for ``k`` kept points (the unbiased
+    estimate of a uniform's endpoints from its sample range: the kept points' own range
+    falls short of the region's by about two such gaps), clipped to ``box``, the box the
+    wave was drawn in (default the unit cube); that whole box when one point is kept, None
+    when none is."""
+    unit = np.atleast_2d(unit)
+    kept = unit[np.asarray(keep, bool)]
+    lo, hi = ((np.zeros(unit.shape[1]), np.ones(unit.shape[1])) if box is None
+              else np.asarray(box, dtype=float))
     if not len(kept):
         return None
-    return np.stack([kept.min(axis=0), kept.max(axis=0)])
+    if len(kept) == 1:
+        return np.stack([lo, hi])
+    k_lo, k_hi = kept.min(axis=0), kept.max(axis=0)
+    pad = (k_hi - k_lo) / (len(kept) - 1)
+    return np.stack([np.maximum(lo, k_lo - pad), np.minimum(hi, k_hi + pad)])
 
 
 def box_volume(box: np.ndarray | None) -> float:
@@ -214,11 +226,11 @@ class Wave:
 
 def next_box(history: Sequence[Wave], d: int) -> np.ndarray | None:
     """The box ``(2, d)`` the wave after ``history`` is drawn in: the unit cube first, then
-    the bounding box of the last wave's points not implausible (None once stopped)."""
+    the region the last wave left, :func:`refocus` (None once stopped)."""
     if not history:
         return np.stack([np.zeros(d), np.ones(d)])
     last = history[-1]
-    return None if last.stop else refocus(last.unit, last.keep)
+    return None if last.stop else refocus(last.unit, last.keep, last.box)
 
 
 def waves(evaluate, d: int, z: np.ndarray, var_obs: np.ndarray, var_disc: np.ndarray,

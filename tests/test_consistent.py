@@ -142,7 +142,7 @@ def _run(cache, out, obs, *extra, popen=False):
     cmd = [sys.executable, "-m", "pipeline", "stage=consistent", "profile=smoke",
            f"cache.dir={cache}", f"figures.out_dir={out}", f"consistent.observations={obs}",
            f"consistent.members_out={out}/members", f"consistent.member_conf={out}/member",
-           "consistent.points_per_wave=3", *extra]
+           f"consistent.points_out={out}/points.jsonl", "consistent.points_per_wave=3", *extra]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     if popen:
         return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
@@ -187,15 +187,20 @@ def test_make_consistent_at_test_sizes_runs_waves_members_and_writes_every_outpu
     obs = tmp_path / "obs.yaml"
     obs.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
-    extra = " ".join([f"cache.dir={tmp_path / 'cache'}", f"figures.out_dir={out}",
-                      f"consistent.observations={obs}", f"consistent.members_out={out}/members",
-                      f"consistent.member_conf={tmp_path}/member",
-                      f"hydra.searchpath=[file://{tmp_path}]", "consistent.points_per_wave=3",
-                      "consistent.keep_stop=1.0"])
-    run = subprocess.run(["make", "consistent", "CONSISTENT_PROFILE=smoke", f"EXTRA={extra}"],
-                         cwd=ROOT, capture_output=True, text=True)
-    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    assert "consistent: wave 2: 3 points" in run.stderr
+    common = [f"figures.out_dir={out}", f"consistent.observations={obs}",
+              f"consistent.members_out={out}/members", f"consistent.points_out={out}/points.jsonl",
+              f"consistent.member_conf={tmp_path}/member", f"hydra.searchpath=[file://{tmp_path}]",
+              "consistent.points_per_wave=3", "consistent.keep_stop=1.0"]
+
+    def make(cache: str) -> subprocess.CompletedProcess:
+        extra = " ".join([f"cache.dir={tmp_path / cache}", *common])
+        run = subprocess.run(["make", "consistent", "CONSISTENT_PROFILE=smoke",
+                              f"EXTRA={extra}"], cwd=ROOT, capture_output=True, text=True)
+        assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+        return run
+
+    run = make("cache")
+    assert "consistent: wave 2: 3 of its 3 points to run" in run.stderr
     table = pd.read_csv(out / "consistent.csv")
     assert sorted(table["wave"].unique()) == [1, 2] and table["not_implausible"].all()
     assert sorted(table["member"].dropna()) == ["m01", "m02"]
@@ -209,6 +214,36 @@ def test_make_consistent_at_test_sizes_runs_waves_members_and_writes_every_outpu
                                      out / "members")
     assert claims["verdict_consistent"].str.len().gt(0).any()
     assert "Fraction of the prior volume left" in (out / "consistent.md").read_text()
+    assert len((out / "points.jsonl").read_text().splitlines()) == 6
+    # a fresh clone of the same code (an empty cache) reads the committed points and
+    # members: nothing runs again, and the outputs are the same bytes
+    first = {p.name: p.read_bytes() for p in (out / "consistent.csv", out / "points.jsonl",
+                                              out / "members" / "m01.csv")}
+    again = make("cache2")
+    assert "wave 1: 0 of its 3 points to run (3 committed)" in again.stderr
+    assert "wave 2: 0 of its 3 points to run (3 committed)" in again.stderr
+    assert "0 to run" in again.stderr
+    assert not (tmp_path / "cache2" / "sim_train").exists()
+    for p in (out / "consistent.csv", out / "points.jsonl", out / "members" / "m01.csv"):
+        assert p.read_bytes() == first[p.name], p.name
+
+
+def test_collect_leaves_members_pending_and_reads_committed_ones(tmp_path):
+    """``consistent.members_pending``: the collecting run writes the match with no member
+    computed, and says which are pending."""
+    data = yaml.safe_load(OBS.read_text())
+    for o in data["observations"]:
+        o["sd_obs_frac"] = o["sd_disc_frac"] = 100.0
+    obs = tmp_path / "obs.yaml"
+    obs.write_text(yaml.safe_dump(data))
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    _run(cache, out, obs, "consistent.max_waves=1", "consistent.members=2",
+         "consistent.members_pending=true")
+    md = (out / "consistent.md").read_text()
+    assert "**Pending:** the verdict of m01, m02 has not been run" in md
+    assert not list((out / "members").glob("m[0-9]*.csv"))
+    assert not (cache / "sim_train").exists()
+    assert len((out / "points.jsonl").read_text().splitlines()) == 3
 
 
 def test_figure_draws_the_projections_from_the_table_alone(tmp_path):

@@ -34,10 +34,13 @@ def test_waves_recover_the_known_region_with_its_boundary():
     keep = np.concatenate([w.keep for w in history])
     inside = np.all(np.abs(unit[:, :2] - Z) <= HALF + 1e-12, axis=1)
     assert np.array_equal(keep, inside)  # every point judged as the region says
-    box = hm.refocus(unit, keep)
+    kept = unit[keep]
     # the kept points reach the region's boundary on the pinned inputs (within 0.05)
-    np.testing.assert_allclose(box[:, :2], np.stack([Z - HALF, Z + HALF]), atol=0.05)
-    # and the free input stays free
+    np.testing.assert_allclose(np.stack([kept.min(0), kept.max(0)])[:, :2],
+                               np.stack([Z - HALF, Z + HALF]), atol=0.05)
+    box = hm.refocus(unit, keep)
+    # the region left holds the kept points, and the free input stays free
+    assert np.all(box[0] <= kept.min(0)) and np.all(box[1] >= kept.max(0))
     assert box[0, 2] < 0.1 and box[1, 2] > 0.9
     # later waves were drawn inside the region the earlier left
     assert hm.box_volume(history[-1].box) < 0.2 and len(history) >= 2
@@ -53,6 +56,22 @@ def test_stop_rule_and_the_no_consistent_point_path():
     assert hm.refocus(far[0].unit, far[0].keep) is None
     words = hm.unreached(np.array([2.0, 0.3]), far[0].mean, far[0].i_obs, ["a", "b"])
     assert words[0].startswith("a: smallest I") and "against 2" in words[0]
+
+
+def test_refocus_widens_the_kept_range_by_one_gap_and_stays_in_the_drawn_box():
+    unit = np.array([[0.2, 0.5], [0.4, 0.55], [0.6, 0.6], [0.9, 0.95]])
+    keep = np.array([True, True, True, False])
+    box = hm.refocus(unit, keep, np.array([[0.1, 0.45], [1.0, 1.0]]))
+    # three kept points span 0.4 and 0.1: one gap (0.2, 0.05) on each side, clipped
+    np.testing.assert_allclose(box, [[0.1, 0.45], [0.8, 0.65]])
+    # one kept point says nothing of the region's extent: the whole drawn box
+    np.testing.assert_array_equal(hm.refocus(unit, [True, False, False, False]),
+                                  [[0, 0], [1, 1]])
+    # the widened range is unbiased: k uniform points on [0.3, 0.7] give it on average
+    rng = np.random.default_rng(0)
+    boxes = np.array([hm.refocus(rng.uniform(0.3, 0.7, (5, 1)), np.ones(5, bool))[:, 0]
+                      for _ in range(4000)])
+    np.testing.assert_allclose(boxes.mean(axis=0), [0.3, 0.7], atol=0.005)
 
 
 def test_design_scaling_and_log_inputs():

@@ -272,6 +272,12 @@ class ConsistentConf:
     observations: str = "data/paper/observations.yaml"
     members_out: str = "data/results/members"  # each member's per-seed values (publish)
     member_conf: str = "conf/member"  # each member's override file (publish)
+    # every design point's per-seed RMS with its cache key (publish): a fresh clone on the
+    # same code reads a point from here instead of computing it again
+    points_out: str = "data/results/consistent_points.jsonl"
+    # the collecting run leaves a member whose claim stages are neither cached nor
+    # committed (members_out, the same stage keys) pending instead of computing it
+    members_pending: bool = False
     inputs: dict[str, Any] = field(default_factory=dict)
 
 

@@ -49,13 +49,30 @@ def design_table(cfg: DictConfig, waves: list[hm.Wave], chosen: list[dict]) -> p
     return pd.DataFrame(out)
 
 
-def member_inputs(cfg: DictConfig, chosen: list[dict]) -> pd.DataFrame:
-    """One row per member: id, wave, index, each input's value and its unit coordinate."""
-    ins = cm.inputs(cfg)
+def member_inputs(cfg: DictConfig, chosen: list[dict],
+                  done: dict[str, str] | None = None) -> pd.DataFrame:
+    """One row per member: id, wave, index, ``stage_keys`` (the digest of its claim stages'
+    keys, :func:`cm.keys_digest`, where its per-seed values were written; empty while
+    pending), each input's value and its unit coordinate."""
+    ins, done = cm.inputs(cfg), done or {}
     return pd.DataFrame([{"id": m["id"], "wave": m["wave"], "index": m["index"],
-                          **m["values"],
+                          "stage_keys": done.get(m["id"], ""), **m["values"],
                           **{f"unit_{inp.name}": float(m["unit"][j])
                              for j, inp in enumerate(ins)}} for m in chosen])
+
+
+def committed_members(members_dir: Path) -> dict[str, tuple[str, Path]]:
+    """The members whose per-seed values are committed under ``members_dir`` (root-relative
+    unless absolute): id -> (its stage-keys digest, its per-seed csv)."""
+    folder = members_dir if members_dir.is_absolute() else cm.ROOT / members_dir
+    index = folder / MEMBERS_FILE
+    if not index.exists():
+        return {}
+    table = pd.read_csv(index, dtype={"stage_keys": str}, keep_default_na=False)
+    if "stage_keys" not in table:
+        return {}
+    return {str(r.id): (str(r.stage_keys), folder / f"{r.id}.csv")
+            for r in table.itertuples() if r.stage_keys and (folder / f"{r.id}.csv").exists()}
 
 
 def member_per_seed(summaries) -> pd.DataFrame:
@@ -68,10 +85,12 @@ def member_per_seed(summaries) -> pd.DataFrame:
     return rederive.per_seed_table(values, found)
 
 
-def reading(cfg: DictConfig, waves: list[hm.Wave], chosen: list[dict]) -> str:
+def reading(cfg: DictConfig, waves: list[hm.Wave], chosen: list[dict],
+            done: dict[str, str] | None = None) -> str:
     """``consistent.md``: the waves, which inputs are pinned and which free, the fraction
-    of the prior volume left, the members; or, with no consistent point, which
-    observation no twin reaches and by how much."""
+    of the prior volume left, the members (those in ``done`` run, the others pending; all
+    run when None); or, with no consistent point, which observation no twin reaches and
+    by how much."""
     ins, obs = cm.inputs(cfg), cm.observations(cfg)
     unit = np.concatenate([w.unit for w in waves])
     keep = np.concatenate([w.keep for w in waves])
@@ -99,7 +118,8 @@ def reading(cfg: DictConfig, waves: list[hm.Wave], chosen: list[dict]) -> str:
     first = waves[0]
     lines.append(f"Fraction of the prior volume left: {first.keep.mean():.3g} (wave 1's "
                  f"space-filling points over the whole prior not implausible); the last "
-                 f"wave's box holds {hm.box_volume(hm.refocus(unit, keep)):.3g} of it.")
+                 f"wave's box holds {hm.box_volume(hm.refocus(unit, keep)):.3g} of it (the kept "
+                 "points' range widened by one gap per side, readings item 21).")
     lines += ["", "| input | range | consistent points span | share of range | reads |",
               "|---|---|---|---|---|"]
     kept_values = hm.to_values(ins, unit[keep])
@@ -114,6 +134,11 @@ def reading(cfg: DictConfig, waves: list[hm.Wave], chosen: list[dict]) -> str:
               + ", ".join(f"{m['id']} (wave {m['wave']}, point {m['index']})" for m in chosen)
               + "; each `conf/member/<id>.yaml`, its per-seed values "
               "`data/results/members/<id>.csv`."]
+    pending = [m["id"] for m in chosen if done is not None and m["id"] not in done]
+    if pending:
+        lines += ["", f"**Pending:** the verdict of {', '.join(pending)} has not been run; "
+                  f"the verdict over the consistent twins reads {len(chosen) - len(pending)} "
+                  f"of the {len(chosen)} members (`make consistent` runs the rest)."]
     return "\n".join(lines) + "\n"
 
 
@@ -147,7 +172,7 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
     per = {i: c.drop_duplicates("claim").set_index("claim")["verdict"]
            for i, (_, c) in derived.items()}
     inputs = inputs.set_index("id").loc[ids]
-    names = [c for c in inputs.columns if c not in ("wave", "index")
+    names = [c for c in inputs.columns if c not in ("wave", "index", "stage_keys")
              and not c.startswith("unit_")]
     for k, claim in enumerate(claims["claim"]):
         verdicts = [str(per[i].get(claim, "-")) for i in ids]

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import copy
 import functools
+import hashlib
+import json
 import math
 import sys
 from pathlib import Path
@@ -88,16 +90,15 @@ def history(cfg: DictConfig, until: int | None = None) -> list[hm.Wave]:
 @functools.lru_cache(maxsize=16)
 def _history(cfg_yaml: str, until: int | None) -> tuple[hm.Wave, ...]:
     from pipeline.engine.cache import source_fingerprint
-    from pipeline.engine.runner import Resolver
 
     cfg = OmegaConf.create(cfg_yaml)
     obs, c, code = observations(cfg), cfg.consistent, source_fingerprint()
+    stored = stored_points(cfg)
 
     def run_wave(wave: int, unit: np.ndarray):
         per_obs = []
         for i in range(len(unit)):
-            entry = Resolver(point_cfg(cfg, wave, i), code=code).ensure("consistent")
-            rms = entry.manifest["meta"]["rms_mm"]
+            rms = _point_rms(point_cfg(cfg, wave, i), code, stored)
             per_obs.append([np.asarray(rms[o], float) for o in obs["ids"]])
         mean = np.array([[r.mean() for r in p] for p in per_obs])
         var = np.array([[r.var(ddof=1) for r in p] for p in per_obs])
@@ -107,6 +108,55 @@ def _history(cfg_yaml: str, until: int | None) -> tuple[hm.Wave, ...]:
                           obs["var_disc"], int(c.points_per_wave), int(cfg.seeds),
                           seed=int(c.design_seed), max_waves=int(c.max_waves),
                           keep_stop=float(c.keep_stop), method=str(c.method), until=until))
+
+
+def _point_rms(pcfg: DictConfig, code: str, stored: dict[str, dict]) -> dict[str, list]:
+    """A design point's per-seed RMS: from the cache, else from the committed points of
+    the same key (the same values, code and libraries), else computed."""
+    from pipeline.engine.runner import Resolver
+
+    resolver = Resolver(pcfg, code=code)
+    key = resolver.key("consistent")
+    if resolver.cache.lookup("consistent", key) is None and key in stored:
+        return stored[key]["rms_mm"]
+    return resolver.ensure("consistent").manifest["meta"]["rms_mm"]
+
+
+def _points_path(cfg: DictConfig) -> Path:
+    path = Path(cfg.consistent.points_out)
+    return path if path.is_absolute() else ROOT / path
+
+
+def stored_points(cfg: DictConfig) -> dict[str, dict]:
+    """The committed design points (``consistent.points_out``, JSON lines) by cache key."""
+    path = _points_path(cfg)
+    if not path.exists():
+        return {}
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return {r["key"]: r for r in rows}
+
+
+def write_points(cfg: DictConfig, waves: list[hm.Wave], path: Path) -> None:
+    """Every design point of ``waves`` as a JSON line: wave, index, its cache key, its
+    values and its per-seed RMS (mm) per observation (what :func:`stored_points` reads)."""
+    from pipeline.engine.cache import source_fingerprint
+    from pipeline.engine.runner import Resolver
+
+    code, stored, lines = source_fingerprint(), stored_points(cfg), []
+    for w in waves:
+        for i in range(len(w.unit)):
+            pcfg = point_cfg(cfg, w.number, i)
+            key = Resolver(pcfg, code=code).key("consistent")
+            lines.append(json.dumps({"wave": w.number, "index": i, "key": key,
+                                     "values": point_values(cfg, w.number, i),
+                                     "rms_mm": _point_rms(pcfg, code, stored)},
+                                    sort_keys=True))
+    path.write_text("".join(f"{line}\n" for line in lines))
+
+
+def keys_digest(keys: dict[str, str]) -> str:
+    """A short digest of a member's claim-stage keys (what its committed values came from)."""
+    return hashlib.sha256(json.dumps(keys, sort_keys=True).encode()).hexdigest()[:20]
 
 
 def point_values(cfg: DictConfig, wave: int, index: int) -> dict[str, float]:
@@ -124,13 +174,19 @@ def point_values(cfg: DictConfig, wave: int, index: int) -> dict[str, float]:
     return {inp.name: float(v) for inp, v in zip(ins, hm.to_values(ins, unit)[0], strict=True)}
 
 
-def wave_points(cfg: DictConfig, wave: int) -> list[int]:
-    """The point indices of ``wave`` to run ([] once the match has stopped before it)."""
+def wave_points(cfg: DictConfig, wave: int) -> list[int] | None:
+    """The point indices of ``wave`` to run (None once the match has stopped before it);
+    points committed with the same key (``consistent.points_out``) are not run again."""
     if wave > int(cfg.consistent.max_waves):
-        return []
+        return None
     if hm.next_box(history(cfg, wave - 1), len(inputs(cfg))) is None:
-        return []
-    return list(range(int(cfg.consistent.points_per_wave)))
+        return None
+    from pipeline.engine.cache import source_fingerprint
+    from pipeline.engine.runner import Resolver
+
+    code, stored = source_fingerprint(), stored_points(cfg)
+    return [i for i in range(int(cfg.consistent.points_per_wave))
+            if Resolver(point_cfg(cfg, wave, i), code=code).key("consistent") not in stored]
 
 
 def members(cfg: DictConfig) -> list[dict[str, Any]]:
@@ -185,22 +241,36 @@ def write_members(cfg: DictConfig) -> list[str]:
     return [m["id"] for m in chosen]
 
 
-def progress(cfg: DictConfig, wave: int, n_points: int) -> str:
+def members_to_run(cfg: DictConfig) -> list[str]:
+    """The ids of the members whose per-seed values are not committed with the keys their
+    claim stages have now."""
+    from pipeline.results.consistent import committed_members
+    from pipeline.stages.consistent import member_keys
+
+    committed = committed_members(Path(cfg.consistent.members_out))
+    return [m["id"] for m in members(cfg) if committed.get(m["id"], ("",))[0]
+            != keys_digest(member_keys(member_cfg(cfg, m)))]
+
+
+def progress(cfg: DictConfig, wave: int, points: list[int] | None) -> str:
     """One line on the match before ``wave``: what the wave before kept, what runs next."""
     done = history(cfg, wave - 1)
     before = (f"; wave {done[-1].number} kept {int(done[-1].keep.sum())} of "
               f"{len(done[-1].keep)}" if done else "")
-    if not n_points:
+    if points is None:
         return f"consistent: the match stopped after wave {wave - 1}" + (
             f" ({done[-1].stop})" if done and done[-1].stop else "") + before
     box = hm.next_box(done, len(inputs(cfg)))
-    return (f"consistent: wave {wave}: {n_points} points in a box of "
-            f"{hm.box_volume(box):.3g} of the prior{before}")
+    n = int(cfg.consistent.points_per_wave)
+    return (f"consistent: wave {wave}: {len(points)} of its {n} points to run "
+            f"({n - len(points)} committed), in a box of {hm.box_volume(box):.3g} of the "
+            f"prior{before}")
 
 
 def main(argv: list[str]) -> str:
     """``python -m pipeline.results.consistent_match wave <w> [overrides]`` prints the
-    point indices of wave w comma-separated ('' once stopped); ``members [overrides]``
+    point indices of wave w to run comma-separated ('' when all are committed, ``stop``
+    once the match has stopped); ``members [overrides]``
     writes conf/member/<id>.yaml and prints the ids."""
     from hydra import compose, initialize_config_dir
 
@@ -213,13 +283,13 @@ def main(argv: list[str]) -> str:
         cfg = compose(config_name="config", overrides=rest)
     if what == "wave":
         points = wave_points(cfg, wave)
-        print(progress(cfg, wave, len(points)), file=sys.stderr)
-        return ",".join(str(i) for i in points)
+        print(progress(cfg, wave, points), file=sys.stderr)
+        return "stop" if points is None else ",".join(str(i) for i in points)
     if what == "members":
-        ids = write_members(cfg)
+        ids, run = write_members(cfg), members_to_run(cfg)
         print(f"consistent: {len(ids)} members ({', '.join(ids) or 'none'}) written to "
-              f"{cfg.consistent.member_conf}/", file=sys.stderr)
-        return ",".join(ids)
+              f"{cfg.consistent.member_conf}/, {len(run)} to run", file=sys.stderr)
+        return ",".join(run)
     raise ValueError(f"unknown command {what!r}; valid: wave, members")
 
 
@@ -227,8 +297,9 @@ if __name__ == "__main__":
     if not sys.argv[1:] or {"-h", "--help"} & set(sys.argv[1:]):
         print("usage: python -m pipeline.results.consistent_match wave W [HYDRA_OVERRIDE ...]\n"
               "       python -m pipeline.results.consistent_match members [HYDRA_OVERRIDE ...]\n\n"
-              "Print wave W's design point indices for consistent.index=... (empty once the\n"
-              "match has stopped), or write conf/member/<id>.yaml and print the member ids\n"
+              "Print wave W's design point indices to run for consistent.index=... (empty when\n"
+              "all are committed, 'stop' once the match has stopped), or write\n"
+              "conf/member/<id>.yaml and print the ids of the members to run\n"
               "(make consistent uses both; docs/pipeline.md, \"The consistent twins\").")
         raise SystemExit(0)
     try:

@@ -42,7 +42,8 @@ def upstream(cfg) -> list[str]:
     return []
 
 
-def _member_keys(cfg) -> dict[str, str]:
+def member_keys(cfg) -> dict[str, str]:
+    """The keys of a member's claim stages (nothing is computed)."""
     from pipeline.engine.runner import Resolver
     from pipeline.results.robustness_map import CLAIM_STAGES
 
@@ -54,22 +55,28 @@ def key_extra(cfg) -> dict:
     """A point: its values; a member: its claim stages' keys; the collecting run: every
     wave's points, every member's stage keys and the code that tabulates them."""
     from pipeline.engine.cache import source_fingerprint
+    from pipeline.results import consistent as tables
 
     role = _role(cfg)
     if role == "point":
         return {"values": cm.point_values(cfg, int(cfg.consistent.wave),
                                           int(cfg.consistent.index))}
     if role == "member":
-        return {"stages": _member_keys(cfg)}
+        return {"stages": member_keys(cfg)}
     waves = cm.history(cfg)
     code = source_fingerprint(("madqn/history_match.py", "pipeline/figures/fig_consistent.py", *(
                                    f"pipeline/results/{m}.py" for m in (
                                        "consistent", "consistent_match", "paper", "claims",
                                        "claim_checks", "verdict", "rederive"))))
-    return {"points": [w.unit.round(12).tolist() for w in waves],
-            "observations": cm.observations(cfg)["entries"],
-            "members": {m["id"]: _member_keys(cm.member_cfg(cfg, m)) for m in cm.members(cfg)},
-            "code": code}
+    cfgs = {m["id"]: cm.member_cfg(cfg, m) for m in cm.members(cfg)}
+    keys = {i: member_keys(c) for i, c in cfgs.items()}
+    out = {"points": [w.unit.round(12).tolist() for w in waves],
+           "observations": cm.observations(cfg)["entries"], "members": keys, "code": code}
+    if bool(cfg.consistent.members_pending):  # which members a pending collect can read
+        committed = tables.committed_members(Path(cfg.consistent.members_out))
+        out["available"] = sorted(i for i, c in cfgs.items() if _cached(c) or
+                                  committed.get(i, ("",))[0] == cm.keys_digest(keys[i]))
+    return out
 
 
 def _ensure_member(cfg) -> dict:
@@ -133,18 +140,40 @@ def compute(ctx: StageContext) -> dict:
     waves, chosen = cm.history(cfg), cm.members(cfg)
     table = tables.design_table(cfg, waves, chosen)
     table.to_csv(ctx.workdir / "consistent.csv", index=False)
+    cm.write_points(cfg, waves, ctx.workdir / Path(cfg.consistent.points_out).name)
     member_dir = ctx.workdir / "members"
     member_dir.mkdir()
+    committed = tables.committed_members(Path(cfg.consistent.members_out))
+    done: dict[str, str] = {}
     for m in chosen:
-        summaries = {s: from_entry(e) for s, e in _ensure_member(cm.member_cfg(cfg, m)).items()}
-        tables.member_per_seed(summaries).to_csv(member_dir / f"{m['id']}.csv", index=False)
+        mcfg = cm.member_cfg(cfg, m)
+        digest = cm.keys_digest(member_keys(mcfg))
+        out = member_dir / f"{m['id']}.csv"
         (member_dir / f"{m['id']}.yaml").write_text(cm.member_yaml(cfg, m))
+        if committed.get(m["id"], ("",))[0] == digest:  # the same stages, computed before
+            shutil.copy2(committed[m["id"]][1], out)
+        elif bool(cfg.consistent.members_pending) and not _cached(mcfg):
+            continue
+        else:
+            summaries = {s: from_entry(e) for s, e in _ensure_member(mcfg).items()}
+            tables.member_per_seed(summaries).to_csv(out, index=False)
+        done[m["id"]] = digest
     if chosen:
-        tables.member_inputs(cfg, chosen).to_csv(member_dir / tables.MEMBERS_FILE, index=False)
-    (ctx.workdir / "consistent.md").write_text(tables.reading(cfg, waves, chosen))
+        tables.member_inputs(cfg, chosen, done).to_csv(member_dir / tables.MEMBERS_FILE,
+                                                       index=False)
+    (ctx.workdir / "consistent.md").write_text(tables.reading(cfg, waves, chosen, done))
     figures = fig_consistent.make(table, cm.inputs(cfg), ctx.workdir)
     return {"files": ["consistent.csv", "consistent.md", *(Path(p).name for p in figures)],
-            "members": [m["id"] for m in chosen]}
+            "members": [m["id"] for m in chosen], "members_done": sorted(done)}
+
+
+def _cached(cfg) -> bool:
+    """Whether every claim stage of ``cfg`` is in the cache (nothing is computed)."""
+    from pipeline.engine.runner import Resolver
+    from pipeline.results.robustness_map import CLAIM_STAGES
+
+    resolver = Resolver(cfg)
+    return all(resolver.cache.lookup(s, resolver.key(s)) is not None for s in CLAIM_STAGES)
 
 
 def publish(entry, cfg) -> list[Path]:
@@ -171,4 +200,8 @@ def publish(entry, cfg) -> list[Path]:
         done.append(members / src.name)
     for src in (entry.path / "members").glob("*.yaml"):
         shutil.copy2(src, conf / src.name)
+    points = Path(cfg.consistent.points_out)
+    points.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(entry.path / points.name, points)
+    done.append(points)
     return done
