@@ -136,6 +136,15 @@ def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     assert (judged["verdict_consistent"] == judged["verdict"] + " on every member").all()
     np.testing.assert_allclose(rows2["consistent_low"], rows2["reproduced"], equal_nan=True)
     np.testing.assert_allclose(rows2["consistent_high"], rows2["reproduced"], equal_nan=True)
+    # the headline over the members: the one that depends, the rest as on the twin
+    assert consistent.count_line(same_claims) is None
+    line = consistent.count_line(claims2)
+    counted = claims2[claims2["counted"] == "claim"]
+    n_depends = int((counted["verdict_consistent"] == "depends").sum())
+    assert line.startswith("Over the consistent twins (2 of 2 members run): ")
+    assert f"{n_depends} depend on the member" in line and f"(of {len(counted)})" in line
+    holds = int((counted["verdict_consistent"] == "holds on every member").sum())
+    assert line.split(": ", 1)[1].startswith(f"{holds} hold on every member")
 
 
 def _run(cache, out, obs, *extra, popen=False):

@@ -60,3 +60,6 @@ def test_the_readme_headline_and_its_kmoc_lines_are_the_tables():
     assert len(lines) == 4, "results.md gives the count under each KMOC reading"
     for line in lines:
         assert line in readme, f"the README lacks results.md's line {line!r}"
+    over = [line[2:] for line in md.splitlines() if line.startswith("- Over the consistent")]
+    for line in over:  # the headline over the consistent twins, once they have run
+        assert line in readme, f"the README lacks results.md's line {line!r}"

@@ -142,6 +142,25 @@ def reading(cfg: DictConfig, waves: list[hm.Wave], chosen: list[dict],
     return "\n".join(lines) + "\n"
 
 
+def count_line(claims: pd.DataFrame) -> str | None:
+    """The headline over the consistent twins: of the counted statements, how many hold,
+    are inconclusive or contradicted on every member, depend on it, or are not judged
+    over seeds on some member; None when no member has run."""
+    if "verdict_consistent" not in claims:
+        return None
+    counted = claims[claims["counted"] == "claim"]
+    by = counted["verdict_consistent"].fillna("").astype(str).value_counts()
+    parts = [f"{by.get(f'{v} on every member', 0)} {said} on every member" for v, said in
+             (("holds", "hold"), ("inconclusive", "inconclusive"),
+              ("contradicted", "contradicted"))]
+    parts.append(f"{by.get('depends', 0)} depend on the member")
+    if by.get("", 0):
+        parts.append(f"{by['']} not judged over seeds on every member")
+    members = str(counted["consistent_members"].iloc[0]) if len(counted) else "0"
+    return (f"Over the consistent twins ({members} members run): " + ", ".join(parts)
+            + f" (of {len(counted)})")
+
+
 def _verdict_over(verdicts: list[str]) -> str:
     found = set(verdicts)
     return f"{found.pop()} on every member" if len(found) == 1 else "depends"
@@ -162,6 +181,7 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
     rows, claims = rows.copy(), claims.copy()
     rows["consistent_low"] = rows["consistent_high"] = np.nan
     claims["verdict_consistent"] = claims["consistent_split"] = ""
+    claims["consistent_members"] = f"{len(ids)} of {len(inputs)}"
     derived = {i: rederive.rederive(pd.read_csv(members_dir / f"{i}.csv")) for i in ids}
     reproduced = pd.concat([r.drop_duplicates(ROW_KEY).set_index(ROW_KEY)["reproduced"].rename(i)
                             for i, (r, _) in derived.items()], axis=1)

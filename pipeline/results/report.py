@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 import pandas as pd
 
+from pipeline.results.consistent import count_line as consistent_count
 from pipeline.results.one_run import headline_note
 from pipeline.results.report_assets import (
     CSS,
@@ -284,7 +285,9 @@ def build_page(results: pd.DataFrame, claims: pd.DataFrame, *,
         f"numbers: {rows_line}" + (f", {no_ratio} take no ratio" if no_ratio else "")
         + ". Sensitivity and summary rows of the statements are listed, not counted."
         + (f" {esc(note)}" if (note := headline_note(results, claims)) else "") + "</p>"
-        "</section>")
+        + (f"<p><b>{esc(over)}</b> (readings item 21, <code>figures/consistent.md</code>)."
+           "</p>" if (over := consistent_count(claims)) else "")
+        + "</section>")
     nav = "".join(f'<a href="#{a}">{t}</a>' for a, t in (
         ("claims", "statements"), ("numbers", "numbers"), ("figures", "figures"),
         ("robustness", "robustness map"), ("deviations", "deviations"),

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from pipeline.results import consistent
 from pipeline.results.verdict import CLAIM_VERDICTS, VERDICTS
 
 SHOWN = ["experiment", "condition", "metric", "reported", "reproduced", "95% CI", "seeds",
@@ -180,7 +181,8 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
     counts = rows["verdict"].value_counts()
     judged = ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS)
     md_parts = ["# Results: the paper's statements and numbers, reproduced", "",
-                headline, "", *[f"- {line}" for line in reading_counts(claims)], "",
+                headline, "", *[f"- {line}" for line in reading_counts(claims)],
+                *([f"- {c}"] if (c := consistent.count_line(claims)) else []), "",
                 claim_line, "", *note_lines(rows, claims),
                 markdown_table(claims_display(claims)), "",
                 "## Reported numbers", "",
