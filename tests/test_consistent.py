@@ -147,11 +147,16 @@ def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     assert line.split(": ", 1)[1].startswith(f"{holds} hold on every member")
 
 
+def _args(cache, out, obs, *extra) -> list[str]:
+    """The collecting run's overrides at the test sizes."""
+    return ["stage=consistent", "profile=smoke", f"cache.dir={cache}", f"figures.out_dir={out}",
+            f"consistent.observations={obs}", f"consistent.members_out={out}/members",
+            f"consistent.member_conf={out}/member", f"consistent.points_out={out}/points.jsonl",
+            "consistent.points_per_wave=3", *extra]
+
+
 def _run(cache, out, obs, *extra, popen=False):
-    cmd = [sys.executable, "-m", "pipeline", "stage=consistent", "profile=smoke",
-           f"cache.dir={cache}", f"figures.out_dir={out}", f"consistent.observations={obs}",
-           f"consistent.members_out={out}/members", f"consistent.member_conf={out}/member",
-           f"consistent.points_out={out}/points.jsonl", "consistent.points_per_wave=3", *extra]
+    cmd = [sys.executable, "-m", "pipeline", *_args(cache, out, obs, *extra)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     if popen:
         return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
@@ -253,6 +258,16 @@ def test_collect_leaves_members_pending_and_reads_committed_ones(tmp_path):
     assert not list((out / "members").glob("m[0-9]*.csv"))
     assert not (cache / "sim_train").exists()
     assert len((out / "points.jsonl").read_text().splitlines()) == 3
+    # the points are keyed as the waves key them: a plain run of the same match finds all
+    # of them in the committed store
+    n_points = len(list(cache.glob("consistent/*/manifest.json")))
+    same = [a for a in _args(cache, out, obs, "consistent.max_waves=1",
+                                 "consistent.members=2") if not a.startswith("stage=")]
+    wave = subprocess.run([sys.executable, "-m", "pipeline.results.consistent_match", "wave",
+                           "1", *same], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                          capture_output=True, text=True, check=True)
+    assert wave.stdout.strip() == "" and "0 of its 3 points to run" in wave.stderr
+    assert len(list(cache.glob("consistent/*/manifest.json"))) == n_points
 
 
 def test_figure_draws_the_projections_from_the_table_alone(tmp_path):

@@ -74,6 +74,9 @@ def point_cfg(cfg: DictConfig, wave: int, index: int) -> DictConfig:
     out = copy.deepcopy(cfg)
     with open_dict(out):
         out.consistent.wave, out.consistent.index, out.consistent.member = wave, index, None
+        # how the collecting run treats members is not part of a point: a pending collect
+        # reads the points the waves computed under the same keys
+        out.consistent.members_pending = False
     return out
 
 
