@@ -64,7 +64,7 @@ def make(table: pd.DataFrame, inputs: Sequence[hm.Input], out_dir: str | Path) -
             twin.tick_params(labelsize=5, labelright=k % ncol == ncol - 1 or k == len(inputs) - 1)
             twin.grid(False)
             ax.set_xticks([0, 1], [f"{inp.low:g}", f"{inp.high:g}"])
-            ax.set_title(f"{inp.name} ({inp.unit})", fontsize=5.5)
+            ax.set_title(inp.name, fontsize=5)  # the name carries its unit
             ax.tick_params(labelsize=5)
         for k, (a, b) in enumerate(pairs):
             ax = fig.add_subplot(grid[rows_1d + k // ncol, k % ncol])
