@@ -90,19 +90,19 @@ def test_the_tube_delays_its_pulls_by_the_loop_latency():
 
 
 def test_a_member_file_composes_as_the_match_merges_it(tmp_path):
-    cfg = _cfg()
+    cfg = _cfg()  # an id apart from the committed members of conf/member/
     ins = cm.inputs(cfg)
     unit = np.full(len(ins), 0.25)
-    member = {"id": "m01", "wave": 1, "index": 3, "unit": unit,
+    member = {"id": "t01", "wave": 1, "index": 3, "unit": unit,
               "values": {i.name: float(i.scale(np.array(0.25))) for i in ins}}
     (tmp_path / "member").mkdir()
-    (tmp_path / "member" / "m01.yaml").write_text(cm.member_yaml(cfg, member))
-    composed = _cfg("+member=m01", f"hydra.searchpath=[file://{tmp_path}]")
+    (tmp_path / "member" / "t01.yaml").write_text(cm.member_yaml(cfg, member))
+    composed = _cfg("+member=t01", f"hydra.searchpath=[file://{tmp_path}]")
     merged = cm.member_cfg(cfg, member)
     for key in ("robot", "effects", "scene", "nitinol", "trajectory", "baseline_kmoc",
                 "consistent"):
         assert OmegaConf.to_container(composed[key]) == OmegaConf.to_container(merged[key])
-    assert composed.consistent.member == "m01"
+    assert composed.consistent.member == "t01"
     assert composed.robot.params.k_cable_N_per_mm == pytest.approx(ins[4].scale(0.25))
 
 

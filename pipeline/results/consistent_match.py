@@ -80,6 +80,27 @@ def point_cfg(cfg: DictConfig, wave: int, index: int) -> DictConfig:
     return out
 
 
+# the point being keyed, by its config object: spares each point's key from re-deriving
+# the waves before it (a copy and a dump of the whole config, per point)
+_KNOWN: dict[int, tuple[DictConfig, int, int, dict[str, float]]] = {}
+
+
+def _points(cfg: DictConfig, wave: int, unit: np.ndarray):
+    """``(index, config)`` for each point of ``wave`` (``unit``: its design, n x d), one
+    config reused and the point's values known, so that keying it copies nothing."""
+    pcfg, ins = point_cfg(cfg, wave, 0), inputs(cfg)
+    try:
+        for i in range(len(unit)):
+            with open_dict(pcfg):
+                pcfg.consistent.index = i
+            values = hm.to_values(ins, unit[i])[0]  # row by row, as point_values draws it
+            _KNOWN[id(pcfg)] = (pcfg, wave, i, {inp.name: float(v) for inp, v in
+                                                zip(ins, values, strict=True)})
+            yield i, pcfg
+    finally:
+        _KNOWN.pop(id(pcfg), None)
+
+
 def _collect_cfg(cfg: DictConfig) -> DictConfig:
     return point_cfg(cfg, None, None)
 
@@ -100,8 +121,8 @@ def _history(cfg_yaml: str, until: int | None) -> tuple[hm.Wave, ...]:
 
     def run_wave(wave: int, unit: np.ndarray):
         per_obs = []
-        for i in range(len(unit)):
-            rms = _point_rms(point_cfg(cfg, wave, i), code, stored)
+        for _, pcfg in _points(cfg, wave, unit):
+            rms = _point_rms(pcfg, code, stored)
             per_obs.append([np.asarray(rms[o], float) for o in obs["ids"]])
         mean = np.array([[r.mean() for r in p] for p in per_obs])
         var = np.array([[r.var(ddof=1) for r in p] for p in per_obs])
@@ -147,11 +168,10 @@ def write_points(cfg: DictConfig, waves: list[hm.Wave], path: Path) -> None:
 
     code, stored, lines = source_fingerprint(), stored_points(cfg), []
     for w in waves:
-        for i in range(len(w.unit)):
-            pcfg = point_cfg(cfg, w.number, i)
+        for i, pcfg in _points(cfg, w.number, w.unit):
             key = Resolver(pcfg, code=code).key("consistent")
             lines.append(json.dumps({"wave": w.number, "index": i, "key": key,
-                                     "values": point_values(cfg, w.number, i),
+                                     "values": point_values(pcfg, w.number, i),
                                      "rms_mm": _point_rms(pcfg, code, stored)},
                                     sort_keys=True))
     path.write_text("".join(f"{line}\n" for line in lines))
@@ -164,17 +184,30 @@ def keys_digest(keys: dict[str, str]) -> str:
 
 def point_values(cfg: DictConfig, wave: int, index: int) -> dict[str, float]:
     """The values of design point ``index`` of ``wave`` (from the waves before it)."""
+    hit = _KNOWN.get(id(cfg))
+    if hit is not None and hit[0] is cfg and hit[1:3] == (wave, index):
+        return hit[3]
     c, ins = cfg.consistent, inputs(cfg)
     if not 1 <= wave <= int(c.max_waves) or not 0 <= index < int(c.points_per_wave):
         raise ValueError(f"no design point {index} of wave {wave}: waves 1-{c.max_waves}, "
                          f"points 0-{int(c.points_per_wave) - 1}")
-    box = hm.next_box(history(cfg, wave - 1), len(ins))
-    if box is None:
+    unit = _design(cfg, wave)
+    if unit is None:
         raise ValueError(f"the match stopped before wave {wave}: "
                          f"{history(cfg, wave - 1)[-1].stop}")
-    unit = hm.design(int(c.points_per_wave), len(ins), int(c.design_seed) + wave, box,
-                     str(c.method))[index]
-    return {inp.name: float(v) for inp, v in zip(ins, hm.to_values(ins, unit)[0], strict=True)}
+    return {inp.name: float(v) for inp, v in
+            zip(ins, hm.to_values(ins, unit[index])[0], strict=True)}
+
+
+def _design(cfg: DictConfig, wave: int) -> np.ndarray | None:
+    """Wave ``wave``'s design in unit coordinates (points x inputs), drawn in the region
+    the waves before it left; None when the match stopped before it."""
+    c, n_inputs = cfg.consistent, len(inputs(cfg))
+    box = hm.next_box(history(cfg, wave - 1), n_inputs)
+    if box is None:
+        return None
+    return hm.design(int(c.points_per_wave), n_inputs, int(c.design_seed) + wave, box,
+                     str(c.method))
 
 
 def wave_points(cfg: DictConfig, wave: int) -> list[int] | None:
@@ -182,14 +215,15 @@ def wave_points(cfg: DictConfig, wave: int) -> list[int] | None:
     points committed with the same key (``consistent.points_out``) are not run again."""
     if wave > int(cfg.consistent.max_waves):
         return None
-    if hm.next_box(history(cfg, wave - 1), len(inputs(cfg))) is None:
+    unit = _design(cfg, wave)
+    if unit is None:
         return None
     from pipeline.engine.cache import source_fingerprint
     from pipeline.engine.runner import Resolver
 
     code, stored = source_fingerprint(), stored_points(cfg)
-    return [i for i in range(int(cfg.consistent.points_per_wave))
-            if Resolver(point_cfg(cfg, wave, i), code=code).key("consistent") not in stored]
+    return [i for i, pcfg in _points(cfg, wave, unit)
+            if Resolver(pcfg, code=code).key("consistent") not in stored]
 
 
 def members(cfg: DictConfig) -> list[dict[str, Any]]:
