@@ -113,13 +113,22 @@ def test_the_guard_sends_nothing_while_the_loop_keeps_up():
         assert summary["moves"] == 49 and 10 <= summary["period_median_ms"] < 60
 
 
+class _SlowMADQN(MADQN):
+    """MADQN whose every decision takes at least 3 ms: a control loop slower than the
+    guard's 1 ms on any host, however fast (sleep only lengthens under load)."""
+
+    def act(self, *args, **kwargs):
+        time.sleep(0.003)
+        return super().act(*args, **kwargs)
+
+
 def test_a_run_with_the_guard_gives_the_same_steps_as_without():
     """The guard's stops change no value: a run stalled by a slow loop is the same bits."""
     runs = []
     for stall_s in (None, 0.001):  # 1 ms: a stop before nearly every step
         with served_cc(0.25) as srv:
             remote = RemotePlant(port=srv.address[1], stall_s=stall_s)
-            ctrl = MADQN(n_seeds=1, seed=3, learning_starts=20, batch_size=16)
+            ctrl = _SlowMADQN(n_seeds=1, seed=3, learning_starts=20, batch_size=16)
             res = run_episodes([remote], ctrl, [10.0, -10.0], 2, max_steps=40)
             remote.close()
             runs.append(res.steps.to_numpy())
