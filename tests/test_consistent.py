@@ -121,6 +121,19 @@ def _members(tmp_path, verdict_values):
     return claim
 
 
+def test_split_text_counts_the_inputs_that_separate_as_well():
+    # a separates the four members, b is ordered as the verdicts too, c is not
+    inputs = pd.DataFrame({"a": [1.0, 2, 3, 4], "b": [0.1, 0.2, 0.9, 1.0],
+                           "c": [5.0, 1, 4, 2]})
+    for n in "abc":
+        inputs[f"unit_{n}"] = inputs[n] / inputs[n].max()
+    text = consistent.split_text(inputs, ["a", "b", "c"],
+                                 ["holds", "holds", "contradicted", "contradicted"])
+    assert text.startswith("b <= 0.55: holds, above: contradicted (4/4 members)")
+    assert text.endswith("; 2 of 3 inputs separate as well")
+    assert consistent.split_text(inputs, ["a"], ["holds"] * 4) == ""
+
+
 def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     from pipeline.results import rederive
 
@@ -132,6 +145,7 @@ def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     row = claims2[claims2["claim"] == claim].iloc[0]
     assert row["verdict"] == "contradicted" and row["verdict_consistent"] == "depends"
     assert row["consistent_split"].startswith("noise_mm <= 0.1: contradicted, above: holds")
+    assert row["consistent_split"].endswith("; 1 of 1 inputs separate as well")
     judged = claims2[claims2["verdict"].isin(consistent.VERDICTS) & (claims2["claim"] != claim)]
     assert (judged["verdict_consistent"] == judged["verdict"] + " on every member").all()
     np.testing.assert_allclose(rows2["consistent_low"], rows2["reproduced"], equal_nan=True)

@@ -50,7 +50,7 @@ def make(table: pd.DataFrame, inputs: Sequence[hm.Input], out_dir: str | Path) -
     rows_2d = math.ceil(len(pairs) / ncol)
     with matplotlib.rc_context(style.RC):
         fig = style.canvas(style.DOUBLE_IN, 1.25 * (rows_1d + rows_2d) + 0.4)
-        grid = fig.add_gridspec(rows_1d + rows_2d, ncol, hspace=0.9, wspace=0.5)
+        grid = fig.add_gridspec(rows_1d + rows_2d, ncol)
         centres = (np.arange(BINS) + 0.5) / BINS
         for k, inp in enumerate(inputs):
             ax = fig.add_subplot(grid[k // ncol, k % ncol])

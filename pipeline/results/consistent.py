@@ -200,7 +200,21 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
             continue
         claims.loc[claims.index[k], "verdict_consistent"] = _verdict_over(verdicts)
         if len(set(verdicts)) > 1:
-            s = hm.split(names, inputs[names].to_numpy(float),
-                         inputs[[f"unit_{n}" for n in names]].to_numpy(float), verdicts)
-            claims.loc[claims.index[k], "consistent_split"] = "" if s is None else str(s)
+            claims.loc[claims.index[k], "consistent_split"] = split_text(inputs, names,
+                                                                        verdicts)
     return rows, claims
+
+
+def split_text(inputs: pd.DataFrame, names: list[str], verdicts: list[str]) -> str:
+    """The split rule's stump (readings item 21) and how many inputs, each alone, separate
+    the members as well: the stump is evidence of its input only when that number is small
+    ('' when the verdicts give no stump)."""
+    def stump(cols: list[str]) -> hm.Split | None:
+        return hm.split(cols, inputs[cols].to_numpy(float),
+                        inputs[[f"unit_{n}" for n in cols]].to_numpy(float), verdicts)
+
+    best = stump(names)
+    if best is None:
+        return ""
+    tied = sum(1 for n in names if (s := stump([n])) is not None and s.correct == best.correct)
+    return f"{best}; {tied} of {len(names)} inputs separate as well"
