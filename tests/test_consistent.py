@@ -17,7 +17,7 @@ from omegaconf import OmegaConf
 
 from pipeline.engine.cache import ROOT
 from pipeline.engine.config import register
-from pipeline.results import consistent
+from pipeline.results import consistent, tables
 from pipeline.results import consistent_match as cm
 
 OBS = ROOT / "data/paper/observations.yaml"
@@ -146,6 +146,15 @@ def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     assert row["verdict"] == "contradicted" and row["verdict_consistent"] == "depends"
     assert row["consistent_split"].startswith("noise_mm <= 0.1: contradicted, above: holds")
     assert row["consistent_split"].endswith("; 1 of 1 inputs separate as well")
+    assert row["consistent_tally"] == "1 holds, 0 inconclusive, 1 contradicted"
+    shown = consistent.section(claims2)
+    assert len(shown) == (claims2["counted"] == "claim").sum()
+    assert shown.set_index("statement").loc[claim, "consistent twins"] == "depends"
+    assert consistent.section(same_claims) is None
+    assert list(row[["verdict_m01", "verdict_m02"]]) == ["contradicted", "holds"]
+    lines = tables.consistent_lines(claims2)
+    assert any(line.startswith("- m02: ") and " hold, " in line for line in lines)
+    assert tables.consistent_lines(same_claims) == []
     judged = claims2[claims2["verdict"].isin(consistent.VERDICTS) & (claims2["claim"] != claim)]
     assert (judged["verdict_consistent"] == judged["verdict"] + " on every member").all()
     np.testing.assert_allclose(rows2["consistent_low"], rows2["reproduced"], equal_nan=True)

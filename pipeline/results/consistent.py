@@ -3,7 +3,8 @@ words, each member's per-seed values, and the columns the results tables gain.
 
 ``extend(rows, claims, members_dir)`` is the tables' hook: ``claims.csv`` gains
 ``verdict_consistent`` (holds, contradicted or inconclusive on every member, else
-depends) and ``consistent_split``; ``results.csv`` gains each reproduced number's range
+depends), ``consistent_tally`` (how many members give each verdict),
+``consistent_split`` and each member's verdict (``verdict_<id>``); ``results.csv`` gains each reproduced number's range
 over the members (``consistent_low``, ``consistent_high``), read from the committed
 ``data/results/members/`` (no columns when no member has run).
 """
@@ -161,6 +162,18 @@ def count_line(claims: pd.DataFrame) -> str | None:
             + f" (of {len(counted)})")
 
 
+def section(claims: pd.DataFrame) -> pd.DataFrame | None:
+    """The counted statements over the consistent twins, as ``results.md`` shows them
+    (None when no member has run)."""
+    if "verdict_consistent" not in claims:
+        return None
+    counted = claims[claims["counted"] == "claim"]
+    return pd.DataFrame({"statement": counted["claim"], "default twin": counted["verdict"],
+                         "consistent twins": counted["verdict_consistent"],
+                         "members": counted["consistent_tally"],
+                         "split (readings item 21)": counted["consistent_split"]})
+
+
 def _verdict_over(verdicts: list[str]) -> str:
     found = set(verdicts)
     return f"{found.pop()} on every member" if len(found) == 1 else "depends"
@@ -180,7 +193,7 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
         return rows, claims
     rows, claims = rows.copy(), claims.copy()
     rows["consistent_low"] = rows["consistent_high"] = np.nan
-    claims["verdict_consistent"] = claims["consistent_split"] = ""
+    claims["verdict_consistent"] = claims["consistent_tally"] = claims["consistent_split"] = ""
     claims["consistent_members"] = f"{len(ids)} of {len(inputs)}"
     derived = {i: rederive.rederive(pd.read_csv(members_dir / f"{i}.csv")) for i in ids}
     reproduced = pd.concat([r.drop_duplicates(ROW_KEY).set_index(ROW_KEY)["reproduced"].rename(i)
@@ -194,11 +207,15 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
     inputs = inputs.set_index("id").loc[ids]
     names = [c for c in inputs.columns if c not in ("wave", "index", "stage_keys")
              and not c.startswith("unit_")]
+    for i in ids:  # each member's own verdict, as the default twin's is ``verdict``
+        claims[f"verdict_{i}"] = [str(per[i].get(c, "")) for c in claims["claim"]]
     for k, claim in enumerate(claims["claim"]):
         verdicts = [str(per[i].get(claim, "-")) for i in ids]
         if set(verdicts) - set(VERDICTS):  # a claim no member judges over seeds
             continue
         claims.loc[claims.index[k], "verdict_consistent"] = _verdict_over(verdicts)
+        claims.loc[claims.index[k], "consistent_tally"] = ", ".join(
+            f"{verdicts.count(v)} {v}" for v in ("holds", "inconclusive", "contradicted"))
         if len(set(verdicts)) > 1:
             claims.loc[claims.index[k], "consistent_split"] = split_text(inputs, names,
                                                                         verdicts)

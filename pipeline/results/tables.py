@@ -61,6 +61,24 @@ def basis_of(frame: pd.DataFrame) -> pd.Series:
     return frame["basis"].fillna("") if "basis" in frame else pd.Series("", frame.index)
 
 
+def consistent_lines(claims: pd.DataFrame) -> list[str]:
+    """results.md's section on the verdict per statement over the consistent twins."""
+    table = consistent.section(claims)
+    if table is None:
+        return []
+    counted = claims[claims["counted"] == "claim"]
+    members = [c.removeprefix("verdict_") for c in claims.columns
+               if c.startswith("verdict_") and c != "verdict_consistent"]
+    return ["## Over the consistent twins", "",
+            "Each member of the history match (figures/consistent.md, readings item 21) "
+            "judged as the default twin is:", "",
+            *[f"- {m}: {count_line(counted[f'verdict_{m}'])}" for m in members], "",
+            "Each counted statement over the members: how many give each verdict, and for "
+            "\"depends\" the stump that best separates them, with how many inputs, each "
+            "alone, separate them as well (the stump names a mechanism only when few do).",
+            "", markdown_table(table), ""]
+
+
 def markdown_table(frame: pd.DataFrame) -> str:
     """A GitHub table of string cells (pipes escaped)."""
     cells = frame.astype(str).map(lambda c: c.replace("|", r"\|"))
@@ -185,6 +203,7 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                 *([f"- {c}"] if (c := consistent.count_line(claims)) else []), "",
                 claim_line, "", *note_lines(rows, claims),
                 markdown_table(claims_display(claims)), "",
+                *consistent_lines(claims),
                 "## Reported numbers", "",
                 "Seed means with 95 % percentile bootstrap CIs over seeds; "
                 "ratio = reproduced / reported. The verdict judges the 95 % t-interval of "
