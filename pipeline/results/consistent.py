@@ -4,9 +4,10 @@ words, each member's per-seed values, and the columns the results tables gain.
 ``extend(rows, claims, members_dir)`` is the tables' hook: ``claims.csv`` gains
 ``verdict_consistent`` (holds, contradicted or inconclusive on every member, else
 depends), ``consistent_tally`` (how many members give each verdict),
-``consistent_split`` and each member's verdict (``verdict_<id>``); ``results.csv`` gains each reproduced number's range
-over the members (``consistent_low``, ``consistent_high``), read from the committed
-``data/results/members/`` (no columns when no member has run).
+``consistent_split`` and each member's verdict (``verdict_<id>``); ``results.csv`` gains
+each reproduced number's range over the members (``consistent_low``,
+``consistent_high``), read from the committed ``data/results/members/`` (no columns when
+no member has run).
 """
 
 from __future__ import annotations
