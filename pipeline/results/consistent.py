@@ -208,10 +208,11 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
     inputs = inputs.set_index("id").loc[ids]
     names = [c for c in inputs.columns if c not in ("wave", "index", "stage_keys")
              and not c.startswith("unit_")]
-    for i in ids:  # each member's own verdict, as the default twin's is ``verdict``
-        claims[f"verdict_{i}"] = [str(per[i].get(c, "")) for c in claims["claim"]]
-    for k, claim in enumerate(claims["claim"]):
-        verdicts = [str(per[i].get(claim, "-")) for i in ids]
+    own = [f"verdict_{i}" for i in ids]  # each member's verdict, as the twin's is ``verdict``
+    for i, col in zip(ids, own, strict=True):
+        claims[col] = [str(per[i].get(c, "")) for c in claims["claim"]]
+    for k in range(len(claims)):
+        verdicts = claims.iloc[k][own].tolist()
         if set(verdicts) - set(VERDICTS):  # a claim no member judges over seeds
             continue
         claims.loc[claims.index[k], "verdict_consistent"] = _verdict_over(verdicts)
