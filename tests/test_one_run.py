@@ -96,6 +96,21 @@ def test_a_one_seed_run_gets_a_verdict_and_the_label(tmp_path):
     assert page.count(one_run.BASIS) >= 3  # both tables and the verdict's sentence
 
 
+def test_a_row_without_a_verdict_gets_none_from_one_run():
+    """A trajectory maximum (NO_VERDICT_ROWS: its duration is assumed) with one seed
+    stays ``-`` even where the twin has its spread."""
+    values = pd.DataFrame({"experiment": "trajectory", "condition": "circle/shield",
+                           "metric": "max", "reported": 0.38, "seed": list(range(5)),
+                           "value": [0.40, 0.41, 0.39, 0.42, 0.38]})
+    twin = rederive.per_seed_table(values, [])
+    one = values.iloc[:1]
+    rows = paper.rows_from_per_seed(one, deviations=[])
+    rows, _ = one_run.judge_one_run(rows, claims_mod.claims_frame([], deviations=[]),
+                                    rederive.per_seed_table(one, []), twin)
+    assert ("trajectory", "max") in paper.NO_VERDICT_ROWS
+    assert rows["verdict"].iloc[0] == "-" and rows["basis"].iloc[0] == ""
+
+
 def test_seeds_of_its_own_keep_items_11_and_12():
     _, _, twin = _tables(list(range(5)), TWIN_X, TWIN_MARGIN)
     rows, claims, per_seed = _tables([0, 1], [1.02, 0.4], [0.5, -0.6])
@@ -112,8 +127,14 @@ def test_the_twins_first_seed_alone_is_judged_by_the_committed_spread():
     twin = one_run.load_twin()
     one = twin[(twin["seed"] <= 0) | twin["seed"].isna()]  # -1: a value of no seed
     rows, claims = rederive.rederive(one)
-    judged = rows[(rows["reported"] > 0) & (rows["n_seeds"] == 1)]
+    one_seed = rows[(rows["reported"] > 0) & (rows["n_seeds"] == 1)]
+    none = one_seed.apply(lambda r: (r["experiment"], r["metric"]) in paper.NO_VERDICT_ROWS,
+                          axis=1)
+    judged, unjudged = one_seed[~none], one_seed[none]
     assert len(judged) and (judged["basis"] == one_run.BASIS).all()
     assert (judged["verdict"] != "-").all()
+    # the trajectory maxima and the control times take no verdict in any mode
+    assert len(unjudged) and (unjudged["verdict"] == "-").all()
+    assert (unjudged["basis"] == "").all()
     counted = claims[claims["counted"] == "claim"]
     assert (counted["basis"] == one_run.BASIS).sum() >= len(counted) // 2

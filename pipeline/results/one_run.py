@@ -20,6 +20,7 @@ import pandas as pd
 from scipy import stats
 
 from pipeline.engine.cache import ROOT
+from pipeline.results.paper import NO_VERDICT_ROWS
 from pipeline.results.verdict import (
     LEVEL,
     NO_VERDICT,
@@ -132,14 +133,21 @@ def judge_one_run(rows: pd.DataFrame, claims: pd.DataFrame, per_seed: pd.DataFra
     """``(rows, claims)`` with a ``basis`` column; each row or claim without a verdict
     that has one value of its own (``per_seed``, :func:`pipeline.results.rederive.
     per_seed_table`) and a twin spread (``twin``, default :func:`load_twin`) judged by
-    item 20 and labelled :data:`BASIS`."""
+    item 20 and labelled :data:`BASIS`; a row that takes no verdict in any mode
+    (:data:`pipeline.results.paper.NO_VERDICT_ROWS`) and a claim counted ``no_verdict``
+    keep ``-``."""
     rows, claims = rows.assign(basis=""), claims.assign(basis="")
     if twin is None:
         twin = load_twin()
     if twin is None or per_seed.empty:
         return rows, claims
     own_rows, twin_rows = _values(per_seed, "row", ROW_KEY), _values(twin, "row", ROW_KEY)
-    for i, row in rows[(rows["verdict"] == NO_VERDICT) & (rows["n_seeds"] == 1)].iterrows():
+    # a row that takes no verdict (NO_VERDICT_ROWS) has none however many seeds it has
+    judgeable = ~pd.Series([(e, m) in NO_VERDICT_ROWS for e, m in
+                            zip(rows["experiment"], rows["metric"], strict=True)], rows.index,
+                           dtype=bool)
+    for i, row in rows[(rows["verdict"] == NO_VERDICT) & (rows["n_seeds"] == 1)
+                       & judgeable].iterrows():
         judged = _judge_row(row, own_rows.get(tuple(str(row[k]) for k in ROW_KEY),
                                               np.array([])), twin_rows)
         if judged is not None:
