@@ -57,7 +57,10 @@ def test_the_readme_headline_and_its_kmoc_lines_are_the_tables():
             in readme)
     md = (ROOT / "figures" / "results.md").read_text()
     lines = [line[2:] for line in md.splitlines() if line.startswith("- Under KMOC's")]
-    assert len(lines) == 4, "results.md gives the count under each KMOC reading"
+    from pipeline.results.claims import KMOC_READINGS
+
+    assert len(lines) == 1 + len(KMOC_READINGS), \
+        "results.md gives the count under each KMOC reading"
     for line in lines:
         assert line in readme, f"the README lacks results.md's line {line!r}"
     over = [line[2:] for line in md.splitlines() if line.startswith("- Over the consistent")]

@@ -181,7 +181,11 @@ def test_every_row_carries_its_verdict_and_the_headline_counts_them(baseline, tm
     assert headline.endswith(f"(of {len(counted)})")
     # then one line per KMOC reading (readings item 16), and the intervals it rests on
     assert md.splitlines()[4].startswith("- Under KMOC's 3-D step (primary): ")
-    assert sum(line.startswith("- Under KMOC's ") for line in md.splitlines()) == 4
+    # the primary and each other reading of claims.KMOC_READINGS (feed-forward dropped:
+    # at gain 1 it is the 2-D step, readings item 14)
+    assert sum(line.startswith("- Under KMOC's ") for line in md.splitlines()) == \
+        1 + len(claims_mod.KMOC_READINGS)
+    assert "feed-forward" not in md
     exact = int((counted["rule"] == "exact").sum())
     assert f"{len(counted) - exact} of the {len(counted)} rest on a 95 % interval" in md
     assert f"{exact} on a deterministic comparison" in md

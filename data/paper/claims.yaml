@@ -17,7 +17,7 @@
 #              counted (same fields as a claim, without quote)
 #   counted:   claim (the headline counts it; the default) or summary (reported beside)
 #   kmoc:      on a second reading of a KMOC-dependent statement, the KMOC reading it runs
-#              (2d, feedforward, open; docs/readings.md item 16); the headline is counted
+#              (2d, open; docs/readings.md items 14 and 16); the headline is counted
 #              again under each, that row standing for its primary
 #   significant: where the quote says "significantly", the smallest relative effect the
 #              word implies (docs/readings.md item 12), judged in the column `significant`
@@ -282,13 +282,6 @@ claims:
         check: less
         args: {stage: payload, metric: track_rms, better: "{shape}/madqn",
                worse: "{shape}/kmoc_2d"}
-      - claim: "MADQN beats KMOC (feed-forward): payload {shape}"
-        measure: tracked RMS at 30 g, KMOC (feed-forward) minus MADQN
-        kmoc: feedforward
-        rule: margin
-        check: less
-        args: {stage: payload, metric: track_rms, better: "{shape}/madqn",
-               worse: "{shape}/kmoc_ff"}
       - claim: "MADQN beats KMOC (open-loop): payload {shape}"
         measure: tracked RMS at 30 g, KMOC (open-loop) minus MADQN
         kmoc: open
@@ -318,13 +311,6 @@ claims:
         check: less
         args: {stage: nitinol, metric: track_rms, better: "{shape}/madqn",
                worse: "{shape}/kmoc_2d"}
-      - claim: "MADQN beats KMOC (feed-forward): nitinol {shape}"
-        measure: tracked RMS under 10 g, KMOC (feed-forward) minus MADQN
-        kmoc: feedforward
-        rule: margin
-        check: less
-        args: {stage: nitinol, metric: track_rms, better: "{shape}/madqn",
-               worse: "{shape}/kmoc_ff"}
       - claim: "MADQN beats KMOC (open-loop): nitinol {shape}"
         measure: tracked RMS under 10 g, KMOC (open-loop) minus MADQN
         kmoc: open
@@ -357,12 +343,6 @@ claims:
         rule: margin
         check: larger_advantage
         args: {shape: "{shape}", scale: log, kmoc: kmoc_2d}
-      - claim: "MADQN's advantage over KMOC (feed-forward) is larger on the nitinol tube: {shape}"
-        measure: the same log ratio with KMOC (feed-forward) (readings item 16)
-        kmoc: feedforward
-        rule: margin
-        check: larger_advantage
-        args: {shape: "{shape}", scale: log, kmoc: kmoc_ff}
       - claim: "MADQN's advantage over KMOC (open-loop) is larger on the nitinol tube: {shape}"
         measure: the same log ratio with KMOC (open-loop) (readings item 16)
         kmoc: open
@@ -418,13 +398,6 @@ claims:
         check: less
         args: {stage: foam, metric: track_rms, better: "line/{line}/madqn_shield",
                worse: "line/{line}/kmoc_2d"}
-      - claim: "shielded MADQN beats KMOC (feed-forward): foam line {line}"
-        measure: tracked RMS, KMOC (feed-forward) minus shielded MADQN
-        kmoc: feedforward
-        rule: margin
-        check: less
-        args: {stage: foam, metric: track_rms, better: "line/{line}/madqn_shield",
-               worse: "line/{line}/kmoc_ff"}
       - claim: "shielded MADQN beats KMOC (open-loop): foam line {line}"
         measure: tracked RMS, KMOC (open-loop) minus shielded MADQN
         kmoc: open

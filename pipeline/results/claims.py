@@ -31,7 +31,7 @@ CLAIM_COLUMNS = ["id", "claim", "passed", "detail", "verdict", "effect", "margin
                  "rule", "section", "figure", "stage", "quote", "deviation", "kmoc",
                  "reading_of"]
 RULES = ("margin", "within", "exact", "summary")
-KMOC_READINGS = ("2d", "feedforward", "open")  # claims.yaml ``kmoc`` (readings item 16)
+KMOC_READINGS = ("2d", "open")  # claims.yaml ``kmoc`` (readings items 14, 16)
 
 
 class Claim(NamedTuple):
