@@ -47,7 +47,7 @@ def test_every_entry_names_its_quote_rule_and_check():
                 assert _words(part) in tex, (e["id"], part)
     statements = claims_mod.load_statements()
     assert len({s.claim for s in statements}) == len(statements)
-    assert {s.counted for s in statements} == {"claim", "sensitivity", "summary"}
+    assert {s.counted for s in statements} == {"claim", "sensitivity", "summary", "no_verdict"}
 
 
 def test_the_table_has_one_row_per_statement_in_order(synthetic):
@@ -182,7 +182,11 @@ def test_stabilisation_band_and_time_ratio(synthetic):
     stab = row("sim_train: MADQN's return stabilises")
     assert stab["verdict"] == "holds" and stab["effect"] == pytest.approx(65, abs=1)
     third = row("hw_train: MADQN trains in a third of the single agent's time")
-    assert third["verdict"] == "holds" and third["effect"] == pytest.approx(200 / 60)
+    # measured, shown, not judged (readings item 10): in the band, it still takes no verdict
+    assert third["verdict"] == "-" and third["effect"] == pytest.approx(200 / 60)
+    assert third["counted"] == "no_verdict" and third["passed"]
+    compute = row("hw_train: MADQN trains in a third of the single agent's measured compute")
+    assert compute["verdict"] == "-" and compute["counted"] == "sensitivity"
     assert row("sim_train: MADQN converges within")["counted"] == "sensitivity"
 
 

@@ -15,7 +15,8 @@
 #   each:      one row per item (merged into args, and into the claim's {fields})
 #   readings:  second readings of the same statement: sensitivity rows beside it, never
 #              counted (same fields as a claim, without quote)
-#   counted:   claim (the headline counts it; the default) or summary (reported beside)
+#   counted:   claim (the headline counts it; the default), summary (reported beside) or
+#              no_verdict (its measure shown, no verdict here, nor on its readings: item 10)
 #   kmoc:      on a second reading of a KMOC-dependent statement, the KMOC reading it runs
 #              (2d, open; docs/readings.md items 14 and 16); the headline is counted
 #              again under each, that row standing for its primary
@@ -148,7 +149,10 @@ claims:
     section: IV-B
     figure: fig06_hw_training
     stage: hw_train
-    measure: per-seed ratio of the single agent's control steps to MADQN's (readings item 10)
+    measure: per-seed ratio of the single agent's control steps to MADQN's (readings item 10);
+      shown without verdict, as the control-time rows (the paper's minutes are robot wall
+      clock of which 100 episodes of at most 200 steps at 20 Hz fill at most 16.7 min)
+    counted: no_verdict
     rule: within
     check: time_ratio
     args: {stage: hw_train, unit: steps, band: [2.4, 3.75]}

@@ -22,8 +22,8 @@ from pipeline.results.paper import DATA_DIR, load_deviations
 from pipeline.results.stage_frames import Summary
 from pipeline.results.verdict import NO_VERDICT, ClaimVerdict
 
-__all__ = ["CLAIMS_PATH", "CLAIM_COLUMNS", "Claim", "claim_records", "claims", "claims_frame",
-           "load_statements"]
+__all__ = ["CLAIMS_PATH", "CLAIM_COLUMNS", "NO_VERDICT_COUNTED", "Claim", "claim_records",
+           "claims", "claims_frame", "load_statements", "withheld"]
 
 CLAIMS_PATH = DATA_DIR / "claims.yaml"
 CLAIM_COLUMNS = ["id", "claim", "passed", "detail", "verdict", "effect", "margin_low",
@@ -31,6 +31,10 @@ CLAIM_COLUMNS = ["id", "claim", "passed", "detail", "verdict", "effect", "margin
                  "rule", "section", "figure", "stage", "quote", "deviation", "kmoc",
                  "reading_of"]
 RULES = ("margin", "within", "exact", "summary")
+# counted: ``claim`` (the headline), ``summary`` (beside it), ``no_verdict`` (a statement whose
+# measure is shown but cannot be judged here: readings item 10); readings are ``sensitivity``
+COUNTED = ("claim", "summary", "no_verdict")
+NO_VERDICT_COUNTED = "no_verdict"
 KMOC_READINGS = ("2d", "open")  # claims.yaml ``kmoc`` (readings items 14, 16)
 
 
@@ -83,6 +87,8 @@ def _validate(entry: Mapping[str, Any], where: str) -> None:
         raise ValueError(f"{where}: rule {entry['rule']!r} is not one of {RULES}")
     if entry["check"] not in CHECKS and entry["check"] != "factor_two":
         raise ValueError(f"{where}: check {entry['check']!r} is not one of {sorted(CHECKS)}")
+    if entry.get("counted", "claim") not in COUNTED:
+        raise ValueError(f"{where}: counted {entry['counted']!r} is not one of {COUNTED}")
     if entry.get("kmoc", KMOC_READINGS[0]) not in KMOC_READINGS:
         raise ValueError(f"{where}: kmoc {entry['kmoc']!r} is not one of {KMOC_READINGS}")
 
@@ -103,6 +109,7 @@ def _load(path: str) -> tuple[Statement, ...]:
             for spec, counted in rows:
                 _validate(spec, f"{entry.get('id', '?')} reading")
                 fields = {**shared, "measure": spec.get("measure", ""), "rule": spec["rule"],
+                          "withheld": entry.get("counted") == NO_VERDICT_COUNTED,
                           "kmoc": spec.get("kmoc", ""),
                           "reading_of": primary if counted == "sensitivity" else ""}
                 out.append(Statement(_fill(spec["claim"], item), spec["check"],
@@ -120,9 +127,21 @@ def load_statements(path: str | Path = CLAIMS_PATH) -> tuple[Statement, ...]:
     return _load(str(path))
 
 
+def withheld(judged: ClaimVerdict, counted: str,
+             fields: Mapping[str, Any] | None = None) -> ClaimVerdict:
+    """``judged`` with its verdict taken away where the row takes none (counted
+    ``no_verdict``, or a second reading of such a statement): the effect and the seeds
+    stay, for the table to show."""
+    if counted != NO_VERDICT_COUNTED and not (fields or {}).get("withheld"):
+        return judged
+    return ClaimVerdict(NO_VERDICT, judged.effect, n=judged.n)
+
+
 def _record(statement: Statement, outcome: Outcome) -> Claim:
-    return Claim(statement.claim, outcome.passed, outcome.detail, outcome.judged,
-                 statement.counted, outcome.per_seed, statement.fields)
+    return Claim(statement.claim, outcome.passed, outcome.detail,
+                 withheld(outcome.judged, statement.counted, statement.fields),
+                 statement.counted,
+                 outcome.per_seed, statement.fields)
 
 
 def claim_records(summaries: Mapping[str, Summary], rows: pd.DataFrame,

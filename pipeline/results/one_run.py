@@ -155,8 +155,10 @@ def judge_one_run(rows: pd.DataFrame, claims: pd.DataFrame, per_seed: pd.DataFra
                 judged.verdict, judged.ratio_low, judged.ratio_high, BASIS]
             rows.at[i, "reported_in_pi"] = judged.reported_in_pi
     own, twin_claims = _values(per_seed, "claim", CLAIM_KEY), _values(twin, "claim", CLAIM_KEY)
-    for i, claim in claims[(claims["verdict"] == NO_VERDICT)
-                           & (claims["n_seeds"] == 1)].iterrows():
+    unjudged = claims["claim"][claims["counted"] == "no_verdict"]  # and their readings
+    judgeable = ~(claims["claim"].isin(unjudged) | claims["reading_of"].isin(unjudged))
+    for i, claim in claims[(claims["verdict"] == NO_VERDICT) & (claims["n_seeds"] == 1)
+                           & judgeable].iterrows():
         arms = {k[2]: v for k, v in own.items()
                 if k[:2] == (str(claim["claim"]), str(claim["counted"]))}
         judged = _judge_claim(claim, arms, twin_claims)

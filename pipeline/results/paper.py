@@ -53,10 +53,12 @@ ROW_COLUMNS = ["experiment", "condition", "metric", "reported", "reproduced", "c
                "ci_high", "n_seeds", "ratio", "ratio_low", "ratio_high", "verdict",
                "reported_in_pi", "deviation"]
 
-# rows that keep their ratio but take no verdict (docs/readings.md item 17): a maximum
-# whose duration is assumed, minutes of control steps against the robot's wall clock
+# rows that keep their ratio but take no verdict (docs/readings.md items 10 and 17): a
+# maximum whose duration is assumed; minutes of control steps, and their ratio, against the
+# robot's wall clock (at most a ninth of which the control steps can fill)
 NO_VERDICT_ROWS = {("trajectory", "max"): "duration assumed",
-                   ("hw_train", "control_time_min"): "not comparable"}
+                   ("hw_train", "control_time_min"): "not comparable",
+                   ("hw_train", "train_time_ratio"): "not comparable"}
 
 
 # ---------------------------------------------------------------- inputs

@@ -57,12 +57,15 @@ def _claim(name: str, counted: str, group: pd.DataFrame,
     arms = {a: g["value"].to_numpy(dtype=float) for a, g in group.groupby("arm", sort=False)
             if a}
     source = sources[name].fields if name in sources else None
+    if name in sources and counted != "summary":  # claims.yaml says how it is counted
+        counted = sources[name].counted
     if not arms:
         return claims_mod.Claim(name, False, "not checked (no per-seed values)",
                                 ClaimVerdict(NO_VERDICT), counted, source=source)
     passed, judged = judge_arms(arms)
     return claims_mod.Claim(name, passed, f"rederived from {sum(map(len, arms.values()))} "
-                            "per-seed values", judged, counted,
+                            "per-seed values", claims_mod.withheld(judged, counted, source),
+                            counted,
                             per_seed={a: pd.Series(v) for a, v in arms.items()}, source=source)
 
 

@@ -194,8 +194,10 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                   f"its threshold is "
                   f"inconclusive). Beside them, not counted: "
                   f"{int((claims['counted'] == 'sensitivity').sum())} second readings "
-                  f"(sensitivity) and {int((claims['counted'] == 'summary').sum())} summary "
-                  f"rows. By seed means alone, {passed} of {len(claims)} rows hold.")
+                  f"(sensitivity), {int((claims['counted'] == 'summary').sum())} summary "
+                  f"rows and {int((claims['counted'] == 'no_verdict').sum())} statement(s) "
+                  f"shown without a verdict (counted no_verdict, readings item 10). By seed "
+                  f"means alone, {passed} of {len(claims)} rows hold.")
     counts = rows["verdict"].value_counts()
     judged = ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS)
     md_parts = ["# Results: the paper's statements and numbers, reproduced", "",
