@@ -246,3 +246,58 @@ def test_jackknife_recovers_a_mean():
     values = {0: 1.0, 1: 2.0, 2: 6.0}
     pseudo = sm.jackknife_per_seed(lambda seeds: np.mean([values[s] for s in seeds]), [0, 1, 2])
     assert pseudo.to_numpy() == pytest.approx([1.0, 2.0, 6.0])  # a mean's pseudo-values
+
+
+def _scale_track(summaries, stage: str, condition: str, seed: int, rms_mm: float) -> None:
+    """Scale one seed's tracked errors of one condition so its track RMS is ``rms_mm``."""
+    now = claim_tracking.per_seed(summaries, stage, "track_rms", condition)[seed]
+    steps = summaries[stage].steps
+    at = (steps["condition"] == condition) & (steps["seed"] == seed)
+    steps.loc[at, "error_mm"] *= rms_mm / now
+
+
+def test_submillimetre_where_the_worst_seed_mean_rule_disagrees():
+    """Seed 0 fails the circle (1.2 mm), seeds 1 and 2 sit at 0.97 mm on the square: the
+    square has the worst seed mean, so the old rule (1 mm minus the worst condition's
+    per-seed RMS) passes (margins 0.73, 0.03, 0.03); each seed's own largest RMS fails
+    (margins -0.2, 0.03, 0.03, seed mean < 0)."""
+    summaries = synthetic_summaries()
+    rows = paper.reproduce(summaries, paper.load_reported())
+    _scale_track(summaries, "trajectory", "circle/shield", 0, 1.2)
+    for seed in (1, 2):
+        _scale_track(summaries, "trajectory", "square/shield", seed, 0.97)
+    circle = claim_tracking.per_seed(summaries, "trajectory", "track_rms", "circle/shield")
+    square = claim_tracking.per_seed(summaries, "trajectory", "track_rms", "square/shield")
+    assert square.mean() > circle.mean() and (1.0 - square > 0).all()  # old rule: passes
+    out = claim_tracking.submillimetre(summaries, rows, 1.0)
+    margin = out.per_seed["margin"].sort_index()
+    assert margin.to_numpy() == pytest.approx([-0.2, 0.03, 0.03], abs=1e-9)
+    assert not out.passed
+
+
+def test_babbling_direction_verdict_and_window(synthetic):
+    """The shield's babbling statement: the unshielded runs of the synthetic frames reverse
+    their cable steps on every step, the shielded never, so the margin (unshielded minus
+    shielded reversals per step) is +1 and holds; swapped, it is -1 and contradicted.
+    Reversals after the first 40 steps do not count."""
+    summaries, _, table = synthetic
+    row = table[table["claim"] == "shielding decreases the babbling at the start of the "
+                "circle"].iloc[0]
+    assert row["verdict"] == "holds" and row["effect"] == pytest.approx(1.0)
+    args = {"stage": "trajectory", "first_steps": 40}
+    swapped = claim_tracking.babbling(summaries, None, better="circle/no_shield",
+                                      worse="circle/shield", **args)
+    assert swapped.judged.verdict == "contradicted"
+    assert swapped.judged.effect == pytest.approx(-1.0)
+    summaries = synthetic_summaries()  # not the module's frames: these are changed
+    steps = summaries["trajectory"].steps
+    late = (steps["condition"] == "circle/shield") & (steps["step"] >= 40)
+    steps.loc[late, "action_pitch_mm"] *= (-1.0) ** steps.loc[late, "step"]
+    assert late.any()
+    out = claim_tracking.babbling(summaries, None, better="circle/shield",
+                                  worse="circle/no_shield", **args)
+    assert out.judged.effect == pytest.approx(1.0)  # the late reversals are outside
+    whole = claim_tracking.babbling(summaries, None, better="circle/shield",
+                                    worse="circle/no_shield", stage="trajectory",
+                                    first_steps=10_000)
+    assert whole.judged.effect < 1.0

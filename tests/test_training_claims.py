@@ -102,6 +102,22 @@ def test_faster_counts_a_seed_that_never_converges_at_the_episodes_run():
 
     out = claim_training.faster(_hw([0.2] * 5, [0.6] * 5), None, "hw_train")
     assert out.judged.effect == pytest.approx(101 - 10)  # converged at episode 10 (window)
+    assert out.judged.verdict == "holds" and out.passed
+
+
+def test_faster_verdict_follows_which_agent_converges_first():
+    """hw_faster's verdict, not only its effect: the single agent converging where MADQN
+    does not contradicts; both converging at the same episode cannot hold; the single
+    agent failing on some seeds only is inconclusive at 5 seeds."""
+    from pipeline.results import claim_training
+
+    slower = claim_training.faster(_hw([0.6] * 5, [0.2] * 5), None, "hw_train").judged
+    assert slower.verdict == "contradicted" and slower.effect == pytest.approx(10 - 101)
+    tie = claim_training.faster(_hw([0.2] * 5, [0.2] * 5), None, "hw_train").judged
+    assert tie.verdict == "inconclusive" and tie.effect == 0
+    some = claim_training.faster(_hw([0.2] * 5, [0.2, 0.6, 0.2, 0.6, 0.2]), None, "hw_train")
+    assert some.judged.verdict == "inconclusive"
+    assert some.judged.effect == pytest.approx(2 * 91 / 5)
 
 
 def test_return_sd_is_judged_across_seeds_by_the_jackknife():
