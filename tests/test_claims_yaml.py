@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 
 import numpy as np
@@ -35,19 +36,36 @@ def test_every_entry_names_its_quote_rule_and_check():
     entries = yaml.safe_load(claims_mod.CLAIMS_PATH.read_text())["claims"]
     ids = [e["id"] for e in entries]
     assert len(ids) == len(set(ids))
-    paper_text = (claims_mod.DATA_DIR.parents[1].parent / "shared" / "paper" /
-                  "seed-paper.tex")
-    tex = _words(paper_text.read_text()) if paper_text.exists() else None
     for e in entries:
         assert {"claim", "quote", "section", "figure", "stage", "measure", "rule", "check"} <= \
             set(e), e["id"]
         assert e["check"] in checks.CHECKS or e["check"] == "factor_two"
-        if tex and e.get("counted", "claim") == "claim":  # the quote is the paper's words
-            for part in e["quote"].split(" ... "):
-                assert _words(part) in tex, (e["id"], part)
     statements = claims_mod.load_statements()
     assert len({s.claim for s in statements}) == len(statements)
     assert {s.counted for s in statements} == {"claim", "sensitivity", "summary", "no_verdict"}
+
+
+PAPER_TEX = claims_mod.DATA_DIR.parents[1].parent / "shared" / "paper" / "seed-paper.tex"
+
+
+def test_every_quote_is_the_papers_words():
+    """Each statement's quote (its parts between " ... ") is in the paper's text. The paper
+    lives beside the checkout (../shared/paper), not in it: without it the check skips and
+    says so, except under CI (``CI`` set, as .ci/run does), whose checkout has it."""
+    if not PAPER_TEX.exists():
+        why = f"the paper is not at {PAPER_TEX} (../shared/paper beside the checkout)"
+        if os.environ.get("CI"):
+            pytest.fail(f"{why}; CI must have it, the quotes go unchecked otherwise")
+        pytest.skip(f"{why}: claims.yaml's quotes are not checked against it")
+    tex = _words(PAPER_TEX.read_text())
+    entries = yaml.safe_load(claims_mod.CLAIMS_PATH.read_text())["claims"]
+    checked = 0
+    for e in entries:
+        if e.get("counted", "claim") in ("claim", "no_verdict"):  # the paper's words
+            for part in e["quote"].split(" ... "):
+                assert _words(part) in tex, (e["id"], part)
+                checked += 1
+    assert checked >= len(entries) - 1
 
 
 def test_the_table_has_one_row_per_statement_in_order(synthetic):

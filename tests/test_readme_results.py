@@ -66,3 +66,51 @@ def test_the_readme_headline_and_its_kmoc_lines_are_the_tables():
     over = [line[2:] for line in md.splitlines() if line.startswith("- Over the consistent")]
     for line in over:  # the headline over the consistent twins, once they have run
         assert line in readme, f"the README lacks results.md's line {line!r}"
+
+
+def _history() -> dict[str, str]:
+    """The rule history's table (docs/readings.md, "When each rule was set", the rules of
+    the verdict): each rule's first cell -> its answer to "numbers under it committed
+    before?"."""
+    readings = (ROOT / "docs" / "readings.md").read_text()
+    part = readings.split("\n## When each rule was set\n", 1)[1].split(
+        "**The statements of data/paper/claims.yaml.**", 1)[0]
+    rows = [line.split(" | ") for line in part.splitlines() if line.startswith("| ")
+            and not line.startswith("| rule ")]
+    return {cells[0].lstrip("| ").strip(): cells[-1].rstrip(" |") for cells in rows}
+
+
+# the rules the README names as set after numbers under them, and their rows in the history
+README_AFTER = {"the 3-D KMOC step after the 2-D loop's rows": "item 14",
+                "the K = 0.5 mm grid after the first sweep": "the shield sweep's grid",
+                "the simulated convergence made a second reading after it failed":
+                    "claims.yaml",
+                "the rules of items 11 and 12 after the seed-mean ratios": "item 11"}
+BEFORE_NUMBERS = re.compile(
+    r"(?:fixed|set|written|defined|chosen|came|decided)[^.;]{0,80}?before[^.;]{0,40}?"
+    r"(?:numbers|results|values|data|ratios|means|margins|were seen|looking)", re.I)
+
+
+def test_the_readmes_rule_order_is_the_rule_historys():
+    """What the README says of when its rules were set agrees with the rule history's
+    table: no rule is said to precede its numbers (only its verdicts); each rule it names
+    as set after numbers is a row answering yes or partly; and it says "several" only
+    while at least two rows do."""
+    readme = _readme()
+    history = _history()
+    assert len(history) >= 10, "the rule history's table is read"
+    claimed = BEFORE_NUMBERS.findall(readme)
+    assert not claimed, f"the README says a rule came before its numbers: {claimed}"
+    assert "before their verdicts were computed" in readme
+    seen = [k for k, v in history.items() if v.startswith(("yes", "partly"))]
+    for phrase, row in README_AFTER.items():
+        assert phrase in readme, f"the README lists {phrase!r} as set after numbers"
+        matches = [k for k in history if k.startswith(row)]
+        assert matches, f"no row {row!r} in the rule history"
+        assert all(history[k].startswith(("yes", "partly")) for k in matches), (
+            f"the README says {phrase!r}, the history's row {matches} says no")
+    if "though several after numbers" in readme:
+        assert len(seen) >= 2
+    unseen = [k for k, v in history.items() if v.startswith("no")]
+    for phrase in README_AFTER:
+        assert not any(phrase.startswith(k) for k in unseen)
