@@ -485,6 +485,97 @@ claims:
     check: k_tradeoff
     args: {beta: 0.1, what: oscillation}
 
+  - id: hw_rolling_level
+    claim: "hw_train: MADQN's rolling error reaches around 0.25 mm after 100 episodes"
+    quote: "the rolling average tracking error for MADQN gradually decreased to around
+      0.25 mm after 100 episodes"
+    section: IV-B
+    figure: fig06_hw_training
+    stage: hw_train
+    measure: per seed, the 10-episode rolling mean of the episode error at episode 100
+      (readings item 15), against 0.25 mm x 0.8 and x 1.25
+    rule: within
+    check: rolling_level
+    args: {stage: hw_train, controller: madqn, episode: 100, band: [0.2, 0.3125]}
+
+  - id: hw_rolling_decreases
+    claim: "hw_train: MADQN's rolling error decreases over the 100 episodes"
+    quote: "the rolling average tracking error for MADQN gradually decreased"
+    section: IV-B
+    figure: fig06_hw_training
+    stage: hw_train
+    measure: per seed, the 10-episode rolling error at episode 10 minus at episode 100
+      (readings item 15)
+    rule: margin
+    check: rolling_decreases
+    args: {stage: hw_train, controller: madqn, episode: 100}
+
+  - id: shield_smoother
+    claim: "shielding smooths the {shape} trajectory"
+    quote: "This dampened overshoot and oscillation amplitude, allowing smoother trajectories"
+    section: IV-C
+    figure: fig07_trajectory
+    stage: trajectory
+    measure: RMS of the tip's second difference over the tracked path, unshielded minus
+      shielded (readings item 15)
+    rule: margin
+    check: smoother
+    args: {stage: trajectory, better: "{shape}/shield", worse: "{shape}/no_shield"}
+    each: [{shape: circle}, {shape: square}, {shape: infinity}]
+
+  - id: foam_2d_steady
+    claim: "foam: the 2-D target ({point}) error is steady over the repeats"
+    quote: "As for 2D targets, (x=0 mm,y=8 mm) and (x=0 mm,y=16 mm), tracking errors were
+      steady throughout the 20 steps"
+    section: IV-E
+    figure: fig10_foam
+    stage: foam
+    measure: the least-squares slope of the shielded episode error over the repeats times
+      the repeats less one, mm, against the tracker's 0.1 mm (readings item 15)
+    rule: within
+    check: steady
+    args: {stage: foam, condition: "point/{point}/shield", band_mm: [-0.1, 0.1]}
+    each: [{point: "0,8"}, {point: "0,16"}]
+
+  - id: load_deforms
+    claim: "the manipulator deforms under the 30 g payload (twin)"
+    quote: "In fact, the manipulator was deformed upon the addition of the weights"
+    section: IV-D
+    figure: fig_jacobian
+    stage: jacobian
+    measure: median over the probed pulls of the tip's distance from the CC surface at
+      30 g minus at 0 g, noiseless twin (readings item 15)
+    rule: exact
+    check: under_load
+    args: {column: surface_error_mm, payload_g: 30}
+
+  - id: load_jacobian
+    claim: "the CC Jacobian is less accurate under the 30 g payload (twin)"
+    quote: "the inaccuracy of the analytical Jacobian model developed under the constant
+      curvature assumption in capturing the robot motion under a large external payload"
+    section: IV-D
+    figure: fig_jacobian
+    stage: jacobian
+    measure: median over the probed pulls of the CC Jacobian's relative error at 30 g minus
+      at 0 g, noiseless twin (readings item 15)
+    rule: exact
+    check: under_load
+    args: {column: jacobian_error, payload_g: 30}
+
+  - id: every_path
+    claim: "a policy trained on one target tracks every path"
+    quote: "It is worth noting that the robot does not have to be trained on the full
+      workspace to learn to move towards the target due to the states being the relative
+      distance"
+    section: III
+    figure: fig_reproduced_vs_reported
+    stage: trajectory, payload, foam, collision, nitinol
+    measure: per seed, log 3 minus the log of its largest ratio of RMS on a tracked MADQN
+      path to the median seed's on that path (readings item 15)
+    rule: margin
+    check: every_path
+    args: {factor: 3.0}
+
   - id: factor_two
     claim: "every reproduced RMS and maximum within a factor of 2 of the reported value"
     quote: "(this project's summary of the reported numbers, not a statement of the paper)"

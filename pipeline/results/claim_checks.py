@@ -56,6 +56,26 @@ def coupling(summaries: Summaries, rows, payload_g: float) -> Outcome:
                     {"deterministic": pd.Series([1.0 - worst], [0])})
 
 
+def under_load(summaries: Summaries, rows, column: str, payload_g: float) -> Outcome:
+    """The Jacobian probe's ``column`` (``surface_error_mm``: the tip off the CC surface;
+    ``jacobian_error``: the CC Jacobian's relative error), its median over the probed pulls
+    (absolute) at ``payload_g`` minus at 0 g (readings item 15; deterministic)."""
+    summary = summaries.get("jacobian")
+    if summary is None:
+        return missing("jacobian")
+    jac = summary.steps
+    if not {column, "payload_g"} <= set(jac.columns):
+        return missing(f"the jacobian probe's {column}")
+    median = {g: float(np.median(np.abs(jac.loc[jac["payload_g"] == g, column])))
+              for g in (0.0, float(payload_g)) if (jac["payload_g"] == g).any()}
+    if len(median) < 2:
+        return missing(f"jacobian at 0 and {payload_g:g} g")
+    rise = median[float(payload_g)] - median[0.0]
+    return outcome(f"median |{column}| over the pulls: 0 g {median[0.0]:.3g}, {payload_g:g} g "
+                   f"{median[float(payload_g)]:.3g} (deterministic probe, no seeds)",
+                   {"deterministic": pd.Series([rise], [0])})
+
+
 def k_tradeoff(summaries: Summaries, rows, beta: float, what: str) -> Outcome:
     summary = summaries.get("shield_sweep")
     if summary is None:
@@ -102,4 +122,6 @@ CHECKS: dict[str, Callable[..., Outcome]] = {
         claim_tracking.below, claim_tracking.submillimetre, claim_tracking.success_rises,
         claim_tracking.babbling, claim_tracking.improves, claim_tracking.declines,
         claim_tracking.larger_advantage, claim_tracking.contact, claim_tracking.recovers,
-        coupling, k_tradeoff)}
+        claim_tracking.steady, claim_tracking.smoother, claim_tracking.every_path,
+        claim_training.rolling_level, claim_training.rolling_decreases, coupling,
+        under_load, k_tradeoff)}

@@ -16,6 +16,7 @@ from pipeline.results.claim_outcome import (
     missing,
     per_seed,
     relative_outcome,
+    within_outcome,
 )
 from pipeline.results.paper import _contact_max
 from pipeline.results.seed_metrics import (
@@ -26,6 +27,7 @@ from pipeline.results.seed_metrics import (
     reversals_per_step_per_seed,
     select,
     success_rise_per_seed,
+    tip_jerk_rms_per_seed,
     track,
     window_rms_per_seed,
 )
@@ -177,3 +179,60 @@ def recovers(summaries: Summaries, rows, contact: int, after_s: float) -> Outcom
                           f"{after.mean():.3g} mm", paired_margin(after, during))
 
 
+
+
+def steady(summaries: Summaries, rows, stage: str, condition: str,
+           band_mm: list[float]) -> Outcome:
+    """The episode error neither rises nor falls over the repeats (readings item 15):
+    per seed the least-squares slope times the repeats less one, mm, within ``band_mm``."""
+    eps = episodes_of(summaries, stage, condition)
+    if eps is None:
+        return missing(f"{stage} {condition}")
+    spans = eps.groupby("seed")["episode"].count() - 1
+    drift = (error_slope_per_seed(eps) * spans).dropna()
+    if drift.empty:
+        return missing(f"two episodes of {condition}")
+    return within_outcome(f"drift of the episode error over the repeats {drift.mean():.3g} mm "
+                          f"(slope x {int(spans.max())}) against {band_mm[0]:g}-{band_mm[1]:g}",
+                          drift, band_mm)
+
+
+def smoother(summaries: Summaries, rows, stage: str, better: str, worse: str) -> Outcome:
+    """``better`` moves the tip more smoothly over the tracked path: the RMS of the tip's
+    second difference, ``worse`` minus ``better`` per seed (readings item 15)."""
+    summary = summaries.get(stage)
+    if summary is None:
+        return missing(stage)
+    a, b = (tip_jerk_rms_per_seed(select(summary.steps, c)).dropna() for c in (better, worse))
+    if a.empty or b.empty:
+        return missing(f"{stage} {better} or {worse}")
+    return margin_outcome(f"tip second-difference RMS: {better} {a.mean():.3g} mm, {worse} "
+                          f"{b.mean():.3g} mm", paired_margin(a, b))
+
+
+PATH_STAGES = ("trajectory", "payload", "foam", "collision", "nitinol")
+
+
+def every_path(summaries: Summaries, rows, factor: float) -> Outcome:
+    """Each seed's policy tracks every path (readings item 15): per seed, ``log factor``
+    minus the log of its largest ratio of RMS on a MADQN path to the median seed's."""
+    found = {}
+    for stage in PATH_STAGES:
+        summary = summaries.get(stage)
+        if summary is None:
+            continue
+        eps = summary.episodes
+        for condition in sorted(eps.loc[eps["controller"] == "madqn", "condition"].unique()):
+            if len(track(select(summary.steps, condition))):
+                found[f"{stage} {condition}"] = per_seed(summaries, stage, "track_rms",
+                                                         condition)
+    found = {k: v for k, v in found.items() if v is not None}
+    if not found:
+        return missing("a tracked MADQN path")
+    table = pd.DataFrame(found)  # seed x path, mm
+    ratio = table / table.median(axis=0)
+    worst = ratio.max(axis=1)
+    where = ratio.idxmax(axis=1)
+    detail = (f"{len(found)} paths; each seed's largest RMS over the median seed's: "
+              + ", ".join(f"seed {s} {worst[s]:.3g} ({where[s]})" for s in worst.index))
+    return margin_outcome(detail, np.log(factor) - np.log(worst))

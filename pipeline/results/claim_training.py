@@ -15,12 +15,14 @@ from pipeline.results.claim_outcome import (
     within_outcome,
 )
 from pipeline.results.seed_metrics import (
+    EPISODE_ERROR,
     ROLLING_EPISODES,
     STABLE_BAND,
     SUCCESS_BELOW_MM,
     arrival_fraction_per_seed,
     censored_convergence_episode_per_seed,
     compute_minutes_per_seed,
+    episode_window,
     final_return_per_seed,
     final_rolling_error_per_seed,
     jackknife_per_seed,
@@ -157,3 +159,38 @@ def time_ratio(summaries: Summaries, rows, stage: str, unit: str, band: list[flo
     ratio = paired_ratio(arms["dqn"], arms["madqn"])
     return within_outcome(f"single / MADQN ({what}): {ratio.mean():.3g} against "
                           f"{band[0]:g}-{band[1]:g}", ratio, band)
+
+
+def _rolling_at(eps: pd.DataFrame, episode: int) -> pd.Series:
+    """Per seed the mean episode error over episodes ``episode - 9 .. episode`` (1-based;
+    NaN where a seed has not run them all)."""
+    window = episode_window(eps, episode - ROLLING_EPISODES + 1, episode)
+    counts = window.groupby("seed")[EPISODE_ERROR].count()
+    return window.groupby("seed")[EPISODE_ERROR].mean().where(counts == ROLLING_EPISODES)
+
+
+def rolling_level(summaries: Summaries, rows, stage: str, controller: str, episode: int,
+                  band: list[float]) -> Outcome:
+    """The 10-episode rolling error at ``episode`` within ``band`` mm (readings item 15)."""
+    eps = episodes_of(summaries, stage, controller)
+    if eps is None:
+        return missing(f"{stage} {controller}")
+    level = _rolling_at(eps, episode).dropna()
+    if level.empty:
+        return missing(f"{episode} episodes of {controller}")
+    return within_outcome(f"rolling error at episode {episode} {level.mean():.3g} mm against "
+                          f"{band[0]:g}-{band[1]:g}", level, band)
+
+
+def rolling_decreases(summaries: Summaries, rows, stage: str, controller: str,
+                      episode: int) -> Outcome:
+    """The rolling error at episode 10 (the first full window) minus at ``episode``."""
+    eps = episodes_of(summaries, stage, controller)
+    if eps is None:
+        return missing(f"{stage} {controller}")
+    first, last = _rolling_at(eps, ROLLING_EPISODES), _rolling_at(eps, episode)
+    drop = (first - last).dropna()
+    if drop.empty:
+        return missing(f"{episode} episodes of {controller}")
+    return margin_outcome(f"rolling error at episode {ROLLING_EPISODES} {first.mean():.3g} mm, "
+                          f"at {episode} {last.mean():.3g} mm", drop)
