@@ -44,7 +44,8 @@ def key_extra(cfg) -> dict:
     code = source_fingerprint(("pipeline/figures", *(f"pipeline/results/{m}.py" for m in (
         "paper", "claims", "claim_checks", "claim_outcome", "claim_training",
         "claim_tracking", "verdict", "seed_metrics", "tables", "stage_frames",
-        "publish", "provenance", "rederive", "margins", "one_run", "consistent"))))
+        "publish", "provenance", "rederive", "margins", "one_run", "consistent",
+        "seed_outliers"))))
     return {"inputs": h.hexdigest()[:16], "figure_code": code}
 
 

@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> None:
                         dtype={"claim": str, "arm": str, "counted": str})
     table[["claim", "arm", "counted"]] = table[["claim", "arm", "counted"]].fillna("")
     rows, claims = rederive(table)
-    written = tables.write_tables(rows, claims, Path(args.out))
+    written = tables.write_tables(rows, claims, Path(args.out), seeds=table)
     counted = claims[claims["counted"] == "claim"]["verdict"].value_counts()
     print(f"{len(rows)} rows, {len(claims)} claims from {args.per_seed}: "
           + ", ".join(f"{n} {v}" for v, n in counted.items()))

@@ -163,10 +163,15 @@ def reading_counts(claims: pd.DataFrame) -> list[str]:
 
 
 def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
-                 per_seed: pd.DataFrame | None = None) -> list[Path]:
+                 per_seed: pd.DataFrame | None = None,
+                 seeds: pd.DataFrame | None = None) -> list[Path]:
     """Write ``results.csv``, ``claims.csv`` (machine readable, for
     ``python -m pipeline.results.diff``), ``results.md`` and ``results.tex`` under
-    ``out_dir``."""
+    ``out_dir``; ``per_seed`` is also written, ``seeds`` (default ``per_seed``) only read,
+    for the seeds that fail a path (:mod:`pipeline.results.seed_outliers`)."""
+    from pipeline.results import seed_outliers
+
+    seeds = per_seed if seeds is None else seeds
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     csv, md, tex = out / "results.csv", out / "results.md", out / "results.tex"
@@ -205,7 +210,7 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                 *([f"- {c}"] if (c := consistent.count_line(claims)) else []), "",
                 claim_line, "", *note_lines(rows, claims),
                 markdown_table(claims_display(claims)), "",
-                *consistent_lines(claims),
+                *consistent_lines(claims), *seed_outliers.lines(seeds),
                 "## Reported numbers", "",
                 "Seed means with 95 % percentile bootstrap CIs over seeds; "
                 "ratio = reproduced / reported. The verdict judges the 95 % t-interval of "
