@@ -319,3 +319,43 @@ def test_babbling_direction_verdict_and_window(synthetic):
                                     worse="circle/no_shield", stage="trajectory",
                                     first_steps=10_000)
     assert whole.judged.effect < 1.0
+
+
+def test_every_path_margin_finds_the_seed_with_a_hole():
+    """Seed 0 of the synthetic frames tracks the shielded circle at 10 mm: its ratio to
+    the median seed's RMS is over 3, so its margin log 3 - log r is negative; clean, the
+    largest ratio is seed 2's 1.05 (the frames' seed factors)."""
+    summaries = synthetic_summaries()
+    clean = claim_tracking.every_path(summaries, None, 3.0).per_seed["margin"]
+    assert clean[2] == pytest.approx(np.log(3.0) - np.log(1.05))  # seed factor 1.05
+    assert (clean > np.log(3.0) - np.log(1.05) - 1e-9).all()
+    _scale_track(summaries, "trajectory", "circle/shield", 0, 10.0)
+    out = claim_tracking.every_path(summaries, None, 3.0)
+    median = claim_tracking.per_seed(summaries, "trajectory", "track_rms",
+                                     "circle/shield").median()
+    assert out.per_seed["margin"][0] == pytest.approx(np.log(3.0) - np.log(10.0 / median))
+    assert "seed 0" in out.detail and "trajectory circle/shield" in out.detail
+
+
+def test_under_load_and_steady_on_hand_made_frames():
+    jac = pd.DataFrame({"payload_g": [0.0, 0.0, 0.0, 30.0, 30.0, 30.0],
+                        "surface_error_mm": [0.1, -0.2, 0.3, 0.5, -0.6, 0.7],
+                        "jacobian_error": [0.2, 0.2, 0.2, 0.1, 0.1, 0.1]})
+    summaries = {"jacobian": Summary(jac, pd.DataFrame())}
+    deform = checks.under_load(summaries, None, "surface_error_mm", 30)
+    assert deform.judged.verdict == "holds" and deform.judged.effect == pytest.approx(0.4)
+    worse = checks.under_load(summaries, None, "jacobian_error", 30)
+    assert worse.judged.verdict == "contradicted" and worse.judged.effect == pytest.approx(-0.1)
+    rows = [{"seed": s, "episode": e, "condition": "point/0,8/shield",
+             "episode_error_mm": 0.2 + slope * e} for s, slope in enumerate((0.001, 0.002,
+                                                                             0.0015))
+            for e in range(20)]
+    flat = {"foam": Summary(pd.DataFrame(), pd.DataFrame(rows))}
+    out = claim_tracking.steady(flat, None, "foam", "point/0,8/shield", [-0.1, 0.1])
+    assert out.per_seed["value"].to_numpy() == pytest.approx([0.019, 0.038, 0.0285])
+    assert out.judged.verdict == "holds"
+    rising = [dict(r, episode_error_mm=0.2 + 0.02 * r["episode"] + 0.001 * r["seed"])
+              for r in rows]
+    out = claim_tracking.steady({"foam": Summary(pd.DataFrame(), pd.DataFrame(rising))},
+                                None, "foam", "point/0,8/shield", [-0.1, 0.1])
+    assert out.judged.verdict == "contradicted"  # 0.38 mm over the 20 repeats

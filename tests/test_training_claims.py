@@ -140,3 +140,28 @@ def test_return_sd_is_judged_across_seeds_by_the_jackknife():
     back = claim_training.return_sd({"sim_train": Summary(pd.DataFrame(), swapped)}, None,
                                     "sim_train")
     assert back.judged.verdict == "contradicted"
+
+
+def test_rolling_level_and_decrease_at_episode_100():
+    """Episode errors falling linearly from 1.0 to 0.25 mm over 100 episodes: the rolling
+    mean at 100 is the last 10 episodes' mean, the decrease that at 10 minus it."""
+    from pipeline.results import claim_training
+    from pipeline.results.stage_frames import Summary
+
+    rows = []
+    for seed, end in enumerate((0.24, 0.25, 0.26, 0.25, 0.245)):
+        errors = np.linspace(1.0, end, 100)
+        rows += [{"seed": seed, "episode": e, "condition": "madqn",
+                  "episode_error_mm": float(errors[e])} for e in range(100)]
+    summaries = {"hw_train": Summary(pd.DataFrame(), pd.DataFrame(rows))}
+    level = claim_training.rolling_level(summaries, None, "hw_train", "madqn", 100,
+                                         [0.2, 0.3125])
+    want = [float(np.linspace(1.0, end, 100)[90:].mean()) for end in
+            (0.24, 0.25, 0.26, 0.25, 0.245)]
+    assert level.per_seed["value"].to_numpy() == pytest.approx(want)
+    assert level.judged.verdict == "holds"
+    drop = claim_training.rolling_decreases(summaries, None, "hw_train", "madqn", 100)
+    assert drop.judged.verdict == "holds" and drop.judged.effect > 0.6
+    short = claim_training.rolling_level({"hw_train": Summary(pd.DataFrame(), pd.DataFrame(
+        [r for r in rows if r["episode"] < 50]))}, None, "hw_train", "madqn", 100, [0.2, 0.3])
+    assert short.judged.verdict == "-"  # not run to episode 100: no value
