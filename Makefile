@@ -62,6 +62,7 @@ check: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check madqn pipeline tests benchmarks
+	$(BIN)/lint-imports  # the layering (.importlinter): no upward import, no circle across it
 
 figures: $(STAMP)
 	$(BIN)/python -m pipeline stage=all

@@ -278,11 +278,20 @@ def write_members(cfg: DictConfig) -> list[str]:
     return [m["id"] for m in chosen]
 
 
+def member_keys(cfg: DictConfig) -> dict[str, str]:
+    """The keys of a member's claim stages (nothing is computed); the same as
+    ``pipeline.stages.consistent.member_keys``, here so that results import no stage."""
+    from pipeline.engine.runner import Resolver
+    from pipeline.results.robustness_map import CLAIM_STAGES
+
+    resolver = Resolver(cfg)
+    return {s: resolver.key(s) for s in CLAIM_STAGES}
+
+
 def members_to_run(cfg: DictConfig) -> list[str]:
     """The ids of the members whose per-seed values are not committed with the keys their
     claim stages have now."""
     from pipeline.results.consistent import committed_members
-    from pipeline.stages.consistent import member_keys
 
     committed = committed_members(Path(cfg.consistent.members_out))
     return [m["id"] for m in members(cfg) if committed.get(m["id"], ("",))[0]
