@@ -90,14 +90,15 @@ def track(stage: str, condition: str, shape: str, level: float, controller: str,
 
 
 def _points(stage: str, condition: str, level: float, controller: str, shield: bool,
-            n: int = 20, **extra: object) -> tuple[list, list]:
+            n: int = 20, steady: bool = False, **extra: object) -> tuple[list, list]:
     """Point episodes whose final errors have RMS ``level`` (one step row per episode),
     falling as the episodes repeat (Figs. 8 and 10: online learning)."""
     steps, episodes = [], []
     for seed, factor in SEED_FACTOR.items():
         cols = dict(stage=stage, condition=condition, controller=controller, shield=shield,
                     **extra)
-        final = level * factor * point_pattern(n)
+        # the foam's 2-D targets are "steady throughout the 20 steps" (Section IV-E): level
+        final = level * factor * (np.ones(n) if steady else point_pattern(n))
         ep = _episodes(final, np.full(n, 50), seed, **cols)
         st = _steps(np.tile([10.0, 8.0], (n, 1)), final, ["point"] * n, seed, **cols)
         steps.append(st.assign(episode=np.arange(n)))
@@ -181,7 +182,7 @@ def synthetic_summaries(levels: Levels | None = None) -> dict[str, Summary]:
     foam_rms = {**rep["foam"]["shield_point_rms"],
                 "10,16": rep["foam"]["shield_point_max_10_16"] / point_pattern(20).max()}
     foam = [_points("foam", f"point/{t}/{sh}", at("foam", f"point/{t}/{sh}", v * scale),
-                    "madqn", sh == "shield", target=t)
+                    "madqn", sh == "shield", steady=t != "10,16", target=t)
             for t, v in foam_rms.items() for sh, scale in (("shield", 1.0), ("no_shield", 2.0))]
     for line, v in rep["foam"]["shield_line_rms"].items():
         foam += [track("foam", f"line/{line}/{c}", line, at("foam", f"line/{line}/{c}", v * k),

@@ -86,7 +86,7 @@ def test_a_statement_whose_data_is_missing_gets_a_row_that_says_so(synthetic):
     again = claims_mod.claims(without, rows)
     assert list(again["claim"]) == list(table["claim"])
     gone = again[again["stage"].isin(["shield_sweep", "jacobian"])]
-    assert len(gone) == 3 and gone["detail"].str.startswith("not checked").all()
+    assert len(gone) == 5 and gone["detail"].str.startswith("not checked").all()
     assert not gone["passed"].any() and (gone["verdict"] == "-").all()
 
 
