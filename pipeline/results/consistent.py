@@ -157,7 +157,9 @@ def count_line(claims: pd.DataFrame) -> str | None:
               ("contradicted", "contradicted"))]
     parts.append(f"{by.get('depends', 0)} depend on the member")
     if by.get("", 0):
-        parts.append(f"{by['']} not judged over seeds on every member")
+        # a '-' on some member, or no value: a member's committed per-seed file that
+        # predates the statement (it gains one when the member's stages are collected again)
+        parts.append(f"{by['']} not judged on every member")
     members = str(counted["consistent_members"].iloc[0]) if len(counted) else "0"
     return (f"Over the consistent twins ({members} members run): " + ", ".join(parts)
             + f" (of {len(counted)})")
