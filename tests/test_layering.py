@@ -15,3 +15,13 @@ def test_the_import_contracts_are_kept():
     assert done.returncode == 0, done.stdout[-2000:]
     assert "0 broken" in done.stdout
 
+
+
+def test_results_member_keys_are_the_stages(make_cfg):
+    """consistent_match keeps its own member_keys (so results import no stage); it must
+    give the keys the consistent stage's does."""
+    from pipeline.results import consistent_match
+    from pipeline.stages import consistent
+
+    cfg = make_cfg("profile=smoke")
+    assert consistent_match.member_keys(cfg) == consistent.member_keys(cfg)
