@@ -31,3 +31,12 @@ def test_the_section_lists_each_twin_and_says_none_when_none():
     lines = seed_outliers.lines(fine, members={"m06": bad})
     assert any(line.startswith("| m06 | payload | circle/madqn | 1 | 16.7 |") for line in lines)
     assert seed_outliers.lines(None) == []
+
+
+def test_the_page_section_reads_the_per_seed_table_beside_the_tables(tmp_path):
+    _table("circle/madqn", [0.3, 16.7, 0.29]).to_csv(tmp_path / "per_seed.csv", index=False)
+    html = seed_outliers.html_section(tmp_path)
+    assert html.startswith('<section id="outliers">') and "<td>16.7</td>" in html
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert seed_outliers.html_section(empty) == ""

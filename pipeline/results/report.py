@@ -262,8 +262,10 @@ def build_page(results: pd.DataFrame, claims: pd.DataFrame, *,
                robustness: pd.DataFrame | None = None, robustness_md: str | None = None,
                provenance: Mapping | None = None,
                robustness_provenance: Mapping | None = None,
-               robustness_image: str | None = None) -> str:
-    """The whole page as one HTML string (see the module docstring)."""
+               robustness_image: str | None = None, outliers: str = "") -> str:
+    """The whole page as one HTML string (see the module docstring); ``outliers``: the
+    section of the seeds that fail a path (:func:`pipeline.results.seed_outliers.
+    html_section`)."""
     prov = dict(provenance or {})
     counts = verdict_counts(claims)
     total = sum(counts.values())
@@ -292,7 +294,8 @@ def build_page(results: pd.DataFrame, claims: pd.DataFrame, *,
         ("claims", "statements"), ("numbers", "numbers"), ("figures", "figures"),
         ("robustness", "robustness map"), ("deviations", "deviations"),
         ("provenance", "provenance")))
-    body = (verdict + claims_section(claims, dev_ids) + results_section(results, dev_ids)
+    body = (verdict + claims_section(claims, dev_ids) + outliers
+            + results_section(results, dev_ids)
             + figures_section(figures or {}, results, claims)
             + robustness_section(robustness, robustness_md, robustness_provenance or {},
                                  robustness_image)

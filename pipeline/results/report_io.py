@@ -26,6 +26,7 @@ import pandas as pd
 import yaml
 
 from pipeline.engine.cache import MANIFEST, ROOT
+from pipeline.results import seed_outliers
 from pipeline.results.report import build_page
 from pipeline.results.report_assets import FIGURE_FILES
 
@@ -269,7 +270,8 @@ def write_page(folder: Path, provenance: dict, robustness_dir: Path,
                       robustness=robustness, robustness_md=reading, provenance=provenance,
                       robustness_provenance=rprov,
                       robustness_image=data_uri(fig) if robustness is not None
-                      and fig.exists() else None)
+                      and fig.exists() else None,
+                      outliers=seed_outliers.html_section(folder))
     out = out or folder / PAGE
     out.write_text(page, encoding="utf-8")
     return out

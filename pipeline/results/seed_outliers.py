@@ -79,3 +79,31 @@ def lines(per_seed: pd.DataFrame | None,
     body = [f"| {r.twin} | {r.stage} | {r.condition} | {r.seed} | {r.rms_mm:.3g} | "
             f"{r.median_mm:.3g} | {r.ratio:.3g} |" for r in table.itertuples()]
     return [*head, "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS), *body, ""]
+
+
+def per_seed_of(folder: Path) -> pd.DataFrame | None:
+    """The per-seed table beside a run's tables (``folder/per_seed.csv``; the default run's
+    is ``data/results/per_seed.csv``), None when there is none."""
+    for path in (folder / "per_seed.csv", ROOT / "data" / "results" / "per_seed.csv"):
+        if path.exists() and (path.parent == folder or folder.resolve() == ROOT / "figures"):
+            return pd.read_csv(path)
+    return None
+
+
+def html_section(folder: Path) -> str:
+    """The report page's section of the seeds that fail a path ('' without per-seed
+    values)."""
+    from html import escape
+
+    lines_ = lines(per_seed_of(folder))
+    if not lines_:
+        return ""
+    table = over_twins(per_seed_of(folder))
+    head = escape(lines_[2])
+    cells = "".join("<tr>" + "".join(f"<td>{escape(str(v))}</td>" for v in (
+        r.twin, r.stage, r.condition, r.seed, f"{r.rms_mm:.3g}", f"{r.median_mm:.3g}",
+        f"{r.ratio:.3g}")) + "</tr>" for r in table.itertuples())
+    body = (f"<table><thead><tr>{''.join(f'<th>{c}</th>' for c in COLUMNS)}</tr></thead>"
+            f"<tbody>{cells}</tbody></table>" if len(table) else "<p>None.</p>")
+    return (f'<section id="outliers"><h2>Seeds that fail a path</h2><p>{head}</p>{body}'
+            "</section>")
