@@ -200,3 +200,17 @@ def test_reads_and_stop():
     assert "previous region" in imp.stop_reason(2, 0.95, large)
     assert "last" in imp.stop_reason(5, 0.3, large)
     assert imp.stop_reason(2, 0.3, large) == ""
+
+
+def test_driver_reads_the_committed_runs():
+    from pipeline.results import consistent_emulated as ce
+
+    s = ce.setup()
+    assert s.pairs == [(0, 1), (2, 3)] and len(s.inputs) == 35
+    x, rms, source = ce.load_runs(s, (ce.POINTS,))
+    assert x.shape == (500, 35) and np.all((x >= 0) & (x <= 1)) and not source.any()
+    assert all(r.shape == (500, 5) for r in rms)
+    twin = ce.default_twin(s)
+    assert [t.shape for t in twin] == [(1, 5)] * 4
+    i_obs, _, _ = imp.run_implausibility(s.z, twin, s.var_obs, s.var_disc, s.pairs)
+    assert i_obs.shape == (1, 4) and np.all(np.isfinite(i_obs))

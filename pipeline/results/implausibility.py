@@ -91,11 +91,14 @@ class Screen:
     """The screening of q candidates: ``i_obs`` (q, k), ``joint`` {rho: (q, pairs)}, the
     pass masks under the rule {rho: (q,)}, ``kept`` (q,) (passing at one rho at least),
     and the interval's masks ``kept_lo``/``kept_hi`` (q,) (every / some emulator output
-    within +-2 sd passing, the emulator's variance out of the denominators)."""
+    within +-2 sd passing, the emulator's variance out of the denominators), also per rho
+    (``passes_lo``, ``passes_hi``)."""
 
     i_obs: np.ndarray
     joint: dict[float, np.ndarray]
     passes: dict[float, np.ndarray]
+    passes_lo: dict[float, np.ndarray]
+    passes_hi: dict[float, np.ndarray]
     kept: np.ndarray
     kept_lo: np.ndarray
     kept_hi: np.ndarray
@@ -119,9 +122,7 @@ def screen(z: np.ndarray, mean_mm: np.ndarray, var_em: np.ndarray, seeds: SeedMo
     uni_ok = np.all((i_obs <= CUT) | ~use, axis=1)
     uni_lo = np.all(((dev + half) / np.sqrt(other) <= CUT) | ~use, axis=1)
     uni_hi = np.all((np.maximum(dev - half, 0) / np.sqrt(other) <= CUT) | ~use, axis=1)
-    joint, passes = {}, {}
-    kept_lo = np.zeros(len(mean_mm), bool)
-    kept_hi = np.zeros(len(mean_mm), bool)
+    joint, passes, passes_lo, passes_hi = {}, {}, {}, {}
     sd_disc = np.sqrt(var_disc)
     for rho in rhos:
         cols, ok, ok_lo, ok_hi = [], uni_ok.copy(), uni_lo.copy(), uni_hi.copy()
@@ -139,11 +140,13 @@ def screen(z: np.ndarray, mean_mm: np.ndarray, var_em: np.ndarray, seeds: SeedMo
                 ok_lo &= m_max <= JOINT_CUT
                 ok_hi &= m_min <= JOINT_CUT
         joint[rho] = np.column_stack(cols) if cols else np.empty((len(z), 0))
-        passes[rho] = ok
-        kept_lo |= ok_lo
-        kept_hi |= ok_hi
-    kept = np.any(np.column_stack(list(passes.values())), axis=1)
-    return Screen(i_obs, joint, passes, kept, kept_lo, kept_hi, var_em / other)
+        passes[rho], passes_lo[rho], passes_hi[rho] = ok, ok_lo, ok_hi
+
+    def union(masks: dict[float, np.ndarray]) -> np.ndarray:
+        return np.any(np.column_stack(list(masks.values())), axis=1)
+
+    return Screen(i_obs, joint, passes, passes_lo, passes_hi, union(passes),
+                  union(passes_lo), union(passes_hi), var_em / other)
 
 
 def run_implausibility(z: np.ndarray, rms: Sequence[np.ndarray], var_obs: np.ndarray,

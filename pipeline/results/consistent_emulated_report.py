@@ -1,0 +1,192 @@
+"""The report of readings item 22 (``figures/consistent_emulated.md`` and ``.csv``): the
+emulators' check, length scales and Sobol indices, the default twin's implausibility, the
+simulator runs' own, and each wave's region per rho. Called by
+:mod:`pipeline.results.consistent_emulated`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pipeline.results import emulator as em
+from pipeline.results import implausibility as imp
+from pipeline.results import sobol
+
+SOBOL_M = 12  # 2^12 base rows: 2^12 (d + 2) emulator means per observation
+
+
+def _f(v: float, fmt: str = ".3g") -> str:
+    return "-" if not np.isfinite(v) else format(v, fmt)
+
+
+def _item21_waves(path: Path) -> np.ndarray:
+    return np.array([json.loads(line)["wave"] for line in path.read_text().splitlines()
+                     if line.strip()])
+
+
+def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: list,
+          twin: list[np.ndarray], out: Path, elapsed_s: float, points: Path) -> str:
+    """Write the report's markdown and csv at ``out`` (.md, .csv); return its summary.
+
+    s: the match's Setup; x (p, d), rms [(p, n)], source (p,) the committed runs; waves
+    the match's waves; twin [(1, n)] the default twin's per-seed RMS per observation;
+    points item 21's points file (its waves).
+    """
+    names = [inp.name for inp in s.inputs]
+    rows: list[dict] = []
+
+    def row(section: str, quantity: str, value: float, observation: str = "",
+            input_: str = "", rho: str = "", wave: int | str = "") -> None:
+        rows.append({"section": section, "wave": wave, "observation": observation,
+                     "input": input_, "rho": rho, "quantity": quantity,
+                     "value": float(value)})
+
+    seeds = imp.seed_model(rms, s.pairs)
+    md = ["# The consistent twins by emulators: history matching, readings item 22", "",
+          "docs/readings.md item 22 (item 21's observations, tolerances and inputs; its "
+          "results stay in figures/consistent.md as item 21's reading). A point is ruled "
+          f"out when it fails at every rho of {', '.join(f'{r:g}' for r in imp.RHOS)}: "
+          f"failing means some observation's I > {imp.CUT:g} or some robot's M > "
+          f"{imp.JOINT_CUT:.2f} (chi-squared {imp.JOINT_QUANTILE}, 2 dof). "
+          f"Runs: {len(x)} ({int((source == 0).sum())} of item 21's points, "
+          f"{int((source > 0).sum())} of this reading's waves); {rms[0].shape[1]} seeds "
+          "each. No simulator run was made for this report.", ""]
+
+    # the default twin, from its own seeds
+    i_tw, m_tw, pass_tw = imp.run_implausibility(s.z, twin, s.var_obs, s.var_disc, s.pairs)
+    worst = int(np.argmax(i_tw[0]))
+    md += ["## The default twin", "",
+           "Its KMOC runs (data/results/per_seed.csv, 5 seeds), item 21's I and the pair's M:",
+           "", "| observation | z mm | twin mm | I |", "|---|---|---|---|"]
+    for j, ob in enumerate(s.ids):
+        md.append(f"| {ob} | {s.z[j]:.2f} | {twin[j].mean():.3f} | {i_tw[0, j]:.2f} |")
+        row("default_twin", "I", i_tw[0, j], ob)
+    row("default_twin", "I_max", i_tw[0, worst], s.ids[worst])
+    md += ["", f"I_max {i_tw[0, worst]:.2f} on {s.ids[worst]}."]
+    for rho in imp.RHOS:
+        ms = ", ".join(f"{s.ids[a].split('_')[0]} M {m_tw[rho][0, p]:.1f}"
+                       for p, (a, _) in enumerate(s.pairs))
+        md.append(f"- rho {rho:g}: {ms}; "
+                  f"{'passes' if pass_tw[rho][0] else 'ruled out'}")
+        for p, (a, _) in enumerate(s.pairs):
+            row("default_twin", "M", m_tw[rho][0, p], s.ids[a].split("_")[0], rho=f"{rho:g}")
+    md.append("")
+
+    # the simulator runs' own measures
+    i_run, _, pass_run = imp.run_implausibility(s.z, rms, s.var_obs, s.var_disc, s.pairs)
+    w21 = _item21_waves(points)
+    first = np.zeros(len(x), bool)
+    first[:len(w21)] = w21 == 1
+    uni = np.all(i_run <= imp.CUT, axis=1)
+    md += ["## The simulator runs judged with their own seeds", "",
+           "| runs | item 21's cut (I <= 3) | " + " | ".join(f"both, rho {r:g}" for r in
+                                                         imp.RHOS) + " | both, some rho |",
+           "|---|---|" + "---|" * (len(imp.RHOS) + 1)]
+    for label, sel in (("all", np.ones(len(x), bool)), ("item 21's wave 1 (prior)", first)):
+        anyrho = np.any([pass_run[r][sel] for r in imp.RHOS], axis=0)
+        md.append(f"| {label}: {int(sel.sum())} | {int(uni[sel].sum())} | "
+                  + " | ".join(str(int(pass_run[r][sel].sum())) for r in imp.RHOS)
+                  + f" | {int(anyrho.sum())} |")
+        key = "all" if label == "all" else "item21_wave1"
+        row("runs", f"{key}_pass_univariate", uni[sel].sum())
+        for r in imp.RHOS:
+            row("runs", f"{key}_pass_both", pass_run[r][sel].sum(), rho=f"{r:g}")
+    md += ["", "Seeds: relative sd per observation "
+           + ", ".join(f"{ob} {np.sqrt(c):.3f}" for ob, c in zip(s.ids, seeds.cv2, strict=True))
+           + "; correlation over seeds of a robot's two paths "
+           + ", ".join(f"{s.ids[a].split('_')[0]} {c:.2f}" for (a, _), c
+                       in zip(s.pairs, seeds.corr, strict=True)) + ".", ""]
+
+    for wave in waves:
+        md += _wave_section(s, wave, names, row)
+    md += [f"Computed in {elapsed_s:.0f} s before the Sobol indices (one thread).", ""]
+
+    # what moves the observations: the last wave's emulators over the prior
+    last = waves[-1]
+    md += ["## What moves the observations", "",
+           f"Wave {last.number}'s emulators: length scales l (unit ranges; "
+           f"{em.LENGTH_BOUNDS[1]:g} is inert) and Sobol indices over the prior of the "
+           f"emulator's mean (first order S, total T; 2^{SOBOL_M} base rows). An input "
+           f"matters when T >= {0.05:g}. Inputs where no observation's T reaches 0.01 "
+           "are left out of the table (in the csv).", "",
+           "| input | " + " | ".join(f"{ob} l / S / T" for ob in s.ids) + " |",
+           "|---|" + "---|" * len(s.ids)]
+    table = np.zeros((len(names), len(s.ids), 3))
+    for j, (ob, e) in enumerate(zip(s.ids, last.emus, strict=True)):
+        first_o, total = sobol.indices(e.mean_mm, len(names), SOBOL_M)
+        table[:, j] = np.column_stack([e.length_scales, first_o, total])
+        for i, n in enumerate(names):
+            for q, v in zip(("length_scale", "sobol_first", "sobol_total"), table[i, j],
+                            strict=True):
+                row("sensitivity", q, v, ob, n, wave=last.number)
+    order = np.argsort(-table[:, :, 2].max(axis=1), kind="stable")
+    for i in order:
+        if table[i, :, 2].max() < 0.01:
+            continue
+        md.append(f"| {names[i]} | " + " | ".join(
+            f"{_f(table[i, j, 0])} / {table[i, j, 1]:.2f} / {table[i, j, 2]:.2f}"
+            for j in range(len(s.ids))) + " |")
+    md.append("")
+    for j, ob in enumerate(s.ids):
+        top = [names[i] for i in np.argsort(-table[:, j, 2]) if table[i, j, 2] >= 0.05]
+        md.append(f"- {ob}: " + (", ".join(f"{n} (T {table[names.index(n), j, 2]:.2f})"
+                                         for n in top) or "no input reaches T 0.05"))
+    md.append("")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".md").write_text("\n".join(md))
+    pd.DataFrame(rows).to_csv(out.with_suffix(".csv"), index=False, float_format="%.6g")
+    frac = last.fractions["union"]
+    return (f"wrote {out.with_suffix('.md')}: default twin I_max {i_tw[0, worst]:.2f} "
+            f"({s.ids[worst]}); wave {last.number} region {frac[0]:.3g} of the prior "
+            f"[{frac[1]:.3g}, {frac[2]:.3g}]")
+
+
+def _wave_section(s, wave, names: list[str], row) -> list[str]:
+    """The markdown of one wave: emulators' check, the region per rho, the inputs' spans."""
+    res = wave.result
+    md = [f"## Wave {wave.number}", "",
+          f"Emulators fitted to {wave.n_fit} runs; leave-one-out standardised errors on "
+          f"log m (accepted when at least {em.LOO_ACCEPT:g} lie inside +-2):", "",
+          "| observation | inside +-2 | accepted | largest abs error | white noise |",
+          "|---|---|---|---|---|"]
+    for j, ob in enumerate(s.ids):
+        frac = em.loo_fraction(wave.loo[j])
+        md.append(f"| {ob} | {frac:.3f} | {'yes' if wave.accepted[j] else 'no'} | "
+                  f"{np.max(np.abs(wave.loo[j])):.2f} | {wave.emus[j].white:.2g} |")
+        row("emulator", "loo_inside_2", frac, ob, wave=wave.number)
+        row("emulator", "accepted", wave.accepted[j], ob, wave=wave.number)
+    n_kept = int(res.kept.sum())
+    md += ["", f"Screened {len(wave.unit)} candidates (of {wave.drawn} prior points drawn); "
+           f"kept {n_kept} (at some rho). The region's fraction of the prior, with the "
+           "interval from the emulators' +-2 sd:", "",
+           "| rho | fraction | interval | kept candidates |", "|---|---|---|---|"]
+    for key, (f0, lo, hi) in wave.fractions.items():
+        count = int(res.kept.sum() if key == "union" else res.passes[float(key[4:])].sum())
+        md.append(f"| {key.replace('rho=', '') if key != 'union' else 'some rho (the rule)'}"
+                  f" | {f0:.4g} | {lo:.4g}-{hi:.4g} | {count} |")
+        for q, v in zip(("fraction", "fraction_low", "fraction_high"), (f0, lo, hi),
+                        strict=True):
+            row("region", q, v, rho=key, wave=wave.number)
+    med = (np.median(res.var_ratio[res.kept], axis=0) if n_kept
+           else np.full(len(s.ids), np.nan))
+    md += ["", "Median over the kept of var_em / (s^2 + var_obs + var_disc): "
+           + ", ".join(f"{ob} {_f(v)}" for ob, v in zip(s.ids, med, strict=True)) + ".",
+           f"Stop: {wave.stop or 'go on (the design below is the next runs)'}. "
+           f"Design: {len(wave.design)} kept candidates by maximin over subsets "
+           "(`python -m pipeline.results.consistent_emulated design`).", "",
+           "The kept candidates' central 95 % interval per input, as a share of its range "
+           f"(narrowed under {imp.NARROW:g}, pinned under {imp.PIN:g}):", "",
+           "| input | " + " | ".join(f"rho {r:g}" for r in imp.RHOS) + " | some rho | reads |",
+           "|---|" + "---|" * (len(imp.RHOS) + 2)]
+    spans = {r: imp.interval_span(wave.unit[res.passes[r]]) for r in imp.RHOS}
+    spans["union"] = imp.interval_span(wave.unit[res.kept])
+    for i, n in enumerate(names):
+        md.append(f"| {n} | " + " | ".join(_f(spans[r][i], ".2f") for r in imp.RHOS)
+                  + f" | {_f(spans['union'][i], '.2f')} | {imp.reads(spans['union'][i])} |")
+        for r, sp in spans.items():
+            row("span", "interval_95_share", sp[i], input_=n,
+                rho=r if r == "union" else f"{r:g}", wave=wave.number)
+    return md + [""]
