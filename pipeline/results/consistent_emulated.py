@@ -203,8 +203,8 @@ def main(argv: list[str] | None = None) -> str:
         if args.command == "design":
             last = waves[-1]
             return "\n".join(design_lines(s, last)) if not last.stop else ""
-        return write(s, x, rms, source, waves, default_twin(s), Path(args.out),
-                     time.time() - t0, POINTS)
+        summary = write(s, x, rms, source, waves, default_twin(s), Path(args.out), POINTS)
+    return f"{summary} ({time.time() - t0:.0f} s)"
 
 
 if __name__ == "__main__":

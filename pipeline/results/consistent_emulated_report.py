@@ -28,7 +28,7 @@ def _item21_waves(path: Path) -> np.ndarray:
 
 
 def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: list,
-          twin: list[np.ndarray], out: Path, elapsed_s: float, points: Path) -> str:
+          twin: list[np.ndarray], out: Path, points: Path) -> str:
     """Write the report's markdown and csv at ``out`` (.md, .csv); return its summary.
 
     s: the match's Setup; x (p, d), rms [(p, n)], source (p,) the committed runs; waves
@@ -102,7 +102,6 @@ def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: li
 
     for wave in waves:
         md += _wave_section(s, wave, names, row)
-    md += [f"Computed in {elapsed_s:.0f} s before the Sobol indices (one thread).", ""]
 
     # what moves the observations: the last wave's emulators over the prior
     last = waves[-1]
@@ -114,13 +113,15 @@ def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: li
            "are left out of the table (in the csv).", "",
            "| input | " + " | ".join(f"{ob} l / S / T" for ob in s.ids) + " |",
            "|---|" + "---|" * len(s.ids)]
-    table = np.zeros((len(names), len(s.ids), 3))
+    table = np.zeros((len(names), len(s.ids), 5))
     for j, (ob, e) in enumerate(zip(s.ids, last.emus, strict=True)):
         first_o, total = sobol.indices(e.mean_mm, len(names), SOBOL_M)
-        table[:, j] = np.column_stack([e.length_scales, first_o, total])
+        first_log, total_log = sobol.indices(e.mean_log, len(names), SOBOL_M)
+        table[:, j] = np.column_stack([e.length_scales, first_o, total, first_log,
+                                       total_log])
         for i, n in enumerate(names):
-            for q, v in zip(("length_scale", "sobol_first", "sobol_total"), table[i, j],
-                            strict=True):
+            for q, v in zip(("length_scale", "sobol_first", "sobol_total", "sobol_first_log",
+                             "sobol_total_log"), table[i, j], strict=True):
                 row("sensitivity", q, v, ob, n, wave=last.number)
     order = np.argsort(-table[:, :, 2].max(axis=1), kind="stable")
     for i in order:
@@ -134,6 +135,16 @@ def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: li
         top = [names[i] for i in np.argsort(-table[:, j, 2]) if table[i, j, 2] >= 0.05]
         md.append(f"- {ob}: " + (", ".join(f"{n} (T {table[names.index(n), j, 2]:.2f})"
                                          for n in top) or "no input reaches T 0.05"))
+    md += ["", "Second reading (added after the first report had been seen; deciding nothing): "
+           "the same indices of the emulator's mean of log m, which weigh a relative change "
+           "alike wherever the RMS is (the indices in mm weigh most the runs with a soft cable, "
+           "whose RMS is the largest). Inputs with total index of log m "
+           "at least 0.05:", ""]
+    for j, ob in enumerate(s.ids):
+        top = [i for i in np.argsort(-table[:, j, 4]) if table[i, j, 4] >= 0.05]
+        md.append(f"- {ob}: " + (", ".join(f"{names[i]} (S {table[i, j, 3]:.2f}, T "
+                                         f"{table[i, j, 4]:.2f})" for i in top)
+                                 or "no input reaches T 0.05"))
     md.append("")
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".md").write_text("\n".join(md))

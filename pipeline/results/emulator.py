@@ -71,13 +71,17 @@ class Emulator:
         mu, v = self.predict_log(x)
         return np.exp(mu + v / 2), np.expm1(v) * np.exp(2 * mu + v)
 
-    def mean_mm(self, x: np.ndarray) -> np.ndarray:
-        """``exp(mu)`` (q,) in mm: the emulator's mean alone (for the Sobol indices)."""
+    def mean_log(self, x: np.ndarray) -> np.ndarray:
+        """``mu`` (q,): the emulator's mean of ``log m`` alone (no variance)."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         out = np.empty(len(x))
         for a in range(0, len(x), BATCH):
-            out[a:a + BATCH] = np.exp(self.gp.predict(x[a:a + BATCH]))
+            out[a:a + BATCH] = self.gp.predict(x[a:a + BATCH])
         return out
+
+    def mean_mm(self, x: np.ndarray) -> np.ndarray:
+        """``exp(mu)`` (q,) in mm: the emulator's mean alone (for the Sobol indices)."""
+        return np.exp(self.mean_log(x))
 
     def loo(self) -> np.ndarray:
         """Leave-one-out standardised errors (p,) of the training log means at the fitted
