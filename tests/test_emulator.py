@@ -4,6 +4,7 @@ readings item 22 (pipeline/results/{emulator,implausibility,sobol}.py)."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.stats import qmc
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -214,3 +215,15 @@ def test_driver_reads_the_committed_runs():
     assert [t.shape for t in twin] == [(1, 5)] * 4
     i_obs, _, _ = imp.run_implausibility(s.z, twin, s.var_obs, s.var_disc, s.pairs)
     assert i_obs.shape == (1, 4) and np.all(np.isfinite(i_obs))
+
+
+def test_sobol_figure_reads_the_summary(tmp_path):
+    from pipeline.figures import fig_consistent_sobol as fig
+
+    rows = [{"section": "sensitivity", "observation": ob, "input": n, "quantity": q,
+             "value": v}
+            for ob in ("b_kmoc", "a_kmoc") for n, v in (("x", 0.6), ("y", 0.001))
+            for q in ("sobol_total", "sobol_total_log", "length_scale")]
+    paths = fig.make(pd.DataFrame(rows), tmp_path)
+    assert [p.suffix for p in paths] == [".png", ".pdf"] and all(p.stat().st_size for p in paths)
+    assert fig.make(pd.DataFrame(rows[:0], columns=list(rows[0])), tmp_path) == []
