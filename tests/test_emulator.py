@@ -3,6 +3,8 @@ readings item 22 (pipeline/results/{emulator,implausibility,sobol}.py)."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -227,3 +229,43 @@ def test_sobol_figure_reads_the_summary(tmp_path):
     paths = fig.make(pd.DataFrame(rows), tmp_path)
     assert [p.suffix for p in paths] == [".png", ".pdf"] and all(p.stat().st_size for p in paths)
     assert fig.make(pd.DataFrame(rows[:0], columns=list(rows[0])), tmp_path) == []
+
+
+def test_waves_design_and_members_on_a_toy():
+    from madqn import history_match as hm
+    from pipeline.results import consistent_emulated as ce
+
+    def means(u: np.ndarray) -> np.ndarray:
+        w = np.sin(3 * u[:, 0]) + 0.3 * np.cos(5 * u[:, 2])
+        return np.column_stack([0.5 + w, 0.4 + 1.2 * w + 0.2 * u[:, 1],
+                                1.0 + u[:, 1] ** 2, 1.2 + 0.8 * u[:, 1] + 0.3 * w])
+
+    z = np.array([1.0, 1.1, 1.5, 1.7])
+    s = ce.Setup([hm.Input(n, 0.0, 1.0) for n in "abc"], ["p_c", "p_s", "n_c", "n_s"], z,
+                 (0.05 * z) ** 2, (0.05 * z) ** 2,
+                 [("p", "circle"), ("p", "square"), ("n", "circle"), ("n", "square")],
+                 [(0, 1), (2, 3)])
+    x0 = qmc.Sobol(3, seed=6).random_base2(4)
+    rms = [_runs(lambda u, j=j: means(u)[:, j], x0, seed=j) for j in range(4)]
+    waves = ce.match(s, x0, rms, np.zeros(len(x0), int))
+    assert len(waves) == 1 and waves[0].stop == ""  # wave 2 waits for wave 1's runs
+    w1 = waves[0]
+    assert len(w1.unit) >= imp.MIN_CANDIDATES and len(w1.design) == ce.N_DESIGN
+    assert np.all(w1.result.kept[w1.design])
+    lo, hi = w1.fractions["union"][1:]
+    assert lo <= w1.fractions["union"][0] <= hi
+    lines = [json.loads(line) for line in ce.design_lines(s, w1)]
+    assert len(lines) == ce.N_DESIGN and set(lines[0]["values"]) == {"a", "b", "c"}
+    # the wave's runs made: wave 2 screens inside wave 1's region; members are confirmed
+    x1 = hm.to_values(s.inputs, w1.unit[w1.design])
+    rms1 = [np.vstack([r, _runs(lambda u, j=j: means(u)[:, j], x1, seed=10 + j)])
+            for j, r in enumerate(rms)]
+    x_all, source = np.vstack([x0, x1]), np.r_[np.zeros(len(x0), int), np.ones(len(x1), int)]
+    waves = ce.match(s, x_all, rms1, source, until=2)
+    assert [w.number for w in waves] == [1, 2]
+    assert waves[1].fractions["union"][0] <= waves[0].fractions["union"][0] + 1e-12
+    chosen = ce.members(s, x_all, rms1, source, waves)
+    assert len(chosen) == ce.N_MEMBERS and np.all(source[chosen] == 1)
+    _, _, passes = imp.run_implausibility(z, [r[chosen] for r in rms1], s.var_obs,
+                                          s.var_disc, s.pairs)
+    assert np.all(np.any([passes[r] for r in imp.RHOS], axis=0))

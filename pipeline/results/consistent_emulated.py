@@ -8,7 +8,8 @@ leave-one-out check, length scales and Sobol indices, the default twin's implaus
 (its KMOC runs in ``data/results/per_seed.csv``) and the region each wave leaves at rho =
 0, 0.5, 0.9, and writes ``figures/consistent_emulated.md`` and ``.csv``.
 ``... design`` prints the next wave's design points as JSON lines (``wave``, ``index``,
-``values`` by input name) for a later ``make consistent`` to run. Reads files only:
+``values`` by input name) for a later ``make consistent`` to run, ``... members`` the
+members (``member``, ``values``) once this reading's runs exist. Reads files only:
 nothing of ``pipeline.stages``.
 """
 
@@ -40,6 +41,7 @@ PER_SEED = ROOT / "data/results/per_seed.csv"
 OUT = ROOT / "figures/consistent_emulated"
 MAX_WAVES = 5
 N_DESIGN = 100
+N_MEMBERS = 8
 MATTERS = 0.05  # a total Sobol index at least this: the input moves the observation
 
 
@@ -156,10 +158,10 @@ def match(s: Setup, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray,
             break
 
         in_region = _region(s, seeds, list(waves))
-        use = (np.ones(len(x), bool) if w == 1 or source.max() == 0
-               else in_region(x))
+        avail = source < w  # item 21's runs and this reading's waves before w
+        use = avail & in_region(x) if waves else avail
         if use.sum() < N_DESIGN:
-            use = np.ones(len(x), bool)
+            use = avail
         emus = [em.fit(x[use], r[use]) for r in rms]
         loo = [e.loo() for e in emus]
         accepted = np.array([em.loo_fraction(e) >= em.LOO_ACCEPT for e in loo])
@@ -189,10 +191,28 @@ def design_lines(s: Setup, wave: Wave) -> list[str]:
             for i, v in enumerate(values)]
 
 
+def members(s: Setup, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray,
+            waves: list[Wave], n_members: int = N_MEMBERS) -> np.ndarray:
+    """Indices (into the runs) of item 22's members: of this reading's own runs inside the
+    region the waves left that pass both measures with their own seeds at some rho, at
+    least ``n_members`` by item 21's maximin (all when fewer; none before any such run)."""
+    own = np.flatnonzero(source > 0)
+    if not len(own) or not waves:
+        return own[:0]
+    seeds = imp.seed_model(rms, s.pairs)
+    inside = _region(s, seeds, waves)(x[own])
+    _, _, passes = imp.run_implausibility(s.z, [r[own] for r in rms], s.var_obs,
+                                          s.var_disc, s.pairs)
+    ok = inside & np.any([passes[r] for r in imp.RHOS], axis=0)
+    confirmed = own[ok]
+    return confirmed[hm.maximin(x[confirmed], n_members)] if len(confirmed) else confirmed
+
+
 def main(argv: list[str] | None = None) -> str:
     """``report`` (default) or ``design``; see the module docstring."""
     ap = argparse.ArgumentParser(prog="python -m pipeline.results.consistent_emulated")
-    ap.add_argument("command", nargs="?", default="report", choices=("report", "design"))
+    ap.add_argument("command", nargs="?", default="report",
+                    choices=("report", "design", "members"))
     ap.add_argument("--out", default=str(OUT), help="report: the outputs' path stem")
     args = ap.parse_args(argv)
     t0 = time.time()
@@ -202,7 +222,15 @@ def main(argv: list[str] | None = None) -> str:
         waves = match(s, x, rms, source)
         if args.command == "design":
             last = waves[-1]
-            return "\n".join(design_lines(s, last)) if not last.stop else ""
+            # a stopped wave's design runs too: its runs confirm the members
+            done = np.any(source == last.number)
+            return "" if done else "\n".join(design_lines(s, last))
+        if args.command == "members":
+            chosen = members(s, x, rms, source, waves)
+            values = hm.to_values(s.inputs, x[chosen]) if len(chosen) else []
+            return "\n".join(json.dumps({"member": f"e{k + 1:02d}", "values": {
+                inp.name: float(v[j]) for j, inp in enumerate(s.inputs)}})
+                for k, v in enumerate(values))
         summary = write(s, x, rms, source, waves, default_twin(s), Path(args.out), POINTS)
     return f"{summary} ({time.time() - t0:.0f} s)"
 
