@@ -6,10 +6,6 @@ the base class guard runs first (a non-finite command is refused, a bend beyond 
 robot's limit is clamped), then one ``move`` request goes out and its ``read`` reply is
 the Observation. One round trip per control step.
 
-Every ``reset()`` first sends a ``scene`` request with the plant's ``payload_g``, ``scene``
-and ``scene_params`` (also the defaults, so a run never inherits a previous client's
-scene), then the ``home`` with reset that puts it in force.
-
 Failures are loud: a server that is gone or silent past ``read_timeout_s`` raises
 :class:`ConnectionError` naming host and port, and the connection is dropped; motion
 commands are never retried (a reply lost in flight leaves the robot state unknown, so
@@ -44,9 +40,9 @@ from madqn.hardware.guard import (
 )
 from madqn.hardware.security import (
     client_context,
-    client_handshake,
     is_loopback,
     normalise_fingerprint,
+    open_link,
 )
 from madqn.plant import DT_S, Observation, Plant, PlantState
 
@@ -67,7 +63,8 @@ class RemotePlant(Plant):
     Scene: ``payload_g`` (g at the tip), ``scene`` (``"free"``, ``"foam"`` or ``"rod"``) and
     ``scene_params`` (JSON-able scene keyword arguments of the served plant, e.g.
     ``rod_force_N``, ``rod_contacts_s``, ``gravity``, ``foam`` as a dict of Foam fields)
-    are sent before the home of every :meth:`reset`. If the server cannot set scenes
+    are sent before the home of every :meth:`reset` (the defaults too, so a run never
+    inherits a previous client's scene). If the server cannot set scenes
     (``unsupported``) and the requested one is not the default (0 g, ``"free"``, no
     params), :meth:`reset` raises :class:`RemoteError`; with ``scene_check=False`` it logs
     a warning and goes on in whatever scene the robot is in.
@@ -149,20 +146,11 @@ class RemotePlant(Plant):
     def _connect_once(self) -> dict:
         if self._sock is not None:
             return self.server_info
-        try:
-            sock = socket.create_connection((self.host, self.port),
-                                            timeout=self.connect_timeout_s)
-        except OSError as exc:
-            raise ConnectionError(f"cannot reach the robot server at {self.host}:{self.port} "
-                                  f"within {self.connect_timeout_s:g} s: {exc}") from None
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        if self._tls is not None:
-            sock = client_handshake(self._tls, sock, self.host, self.port, self.tls_ca,
-                                    self.tls_fingerprint)
-        elif not is_loopback(self.host):
+        if self._tls is None and not is_loopback(self.host):
             log.warning("the link to %s:%d is not encrypted (set tls_ca or tls_fingerprint)",
                         self.host, self.port)
-        sock.settimeout(self.read_timeout_s)
+        sock = open_link(self.host, self.port, self.connect_timeout_s, self.read_timeout_s,
+                         self._tls, self.tls_ca, self.tls_fingerprint)
         self._sock = sock
         try:
             info = self._request(P.hello_request(self.token))
@@ -267,9 +255,7 @@ class RemotePlant(Plant):
                             self.last_reply["t_s"] if self.last_reply else None)
         try:
             self._sock.settimeout(timeout_s)
-            self._sock.sendall(P.encode(msg))
-            header = self._recv_exact(P.HEADER.size)
-            reply = P.decode_body(self._recv_exact(P.frame_length(header)))
+            reply = P.exchange(self._sock, msg)
         except TimeoutError:
             self.close()
             raise ConnectionError(f"{where} did not answer {msg['type']!r} within "
@@ -295,15 +281,6 @@ class RemotePlant(Plant):
             err.stopped = reply.get("stopped")
             raise err
         return reply
-
-    def _recv_exact(self, n: int) -> bytes:
-        buf = bytearray()
-        while len(buf) < n:
-            chunk = self._sock.recv(n - len(buf))
-            if not chunk:
-                raise EOFError("the server closed the connection")
-            buf += chunk
-        return bytes(buf)
 
     def _read_request(self, msg: dict, timeout_s: float | None = None) -> dict:
         try:
@@ -417,9 +394,7 @@ class RemotePlant(Plant):
 
     @staticmethod
     def _state(reply: dict) -> PlantState:
-        tip = np.asarray(reply["tip_mm"], dtype=float)
-        bb = reply.get("backbone_mm")
-        return PlantState(true_tip_mm=tip, measured_tip_mm=tip,
-                          contact_N=float(reply.get("contact_N") or 0.0),
-                          backbone_mm=None if bb is None else np.asarray(bb, dtype=float),
-                          payload_g=float(reply.get("payload_g") or 0.0))
+        tip, bb = np.asarray(reply["tip_mm"], dtype=float), reply.get("backbone_mm")
+        return PlantState(tip, tip, float(reply.get("contact_N") or 0.0),
+                          None if bb is None else np.asarray(bb, dtype=float),
+                          float(reply.get("payload_g") or 0.0))

@@ -29,10 +29,10 @@ import time
 
 if __package__:
     from madqn.hardware import protocol as P
-    from madqn.hardware.security import client_context, client_handshake
+    from madqn.hardware.security import client_context, open_link
 else:  # run as a script: its directory is on sys.path, the package's __init__ is not run
     import protocol as P  # type: ignore[no-redef]
-    from security import client_context, client_handshake  # type: ignore[no-redef]
+    from security import client_context, open_link  # type: ignore[no-redef]
 
 PRIORITY_BOOST = 10  # nice steps the keeper asks for (Linux: needs CAP_SYS_NICE)
 
@@ -47,35 +47,15 @@ def boost_priority(boost: int = PRIORITY_BOOST) -> int | None:
         return None
 
 
-def exchange(sock: socket.socket, msg: dict) -> dict:
-    """One request, one reply (blocking, the socket's timeout)."""
-    sock.sendall(P.encode(msg))
-    header = _recv_exact(sock, P.HEADER.size)
-    return P.decode_body(_recv_exact(sock, P.frame_length(header)))
-
-
-def _recv_exact(sock: socket.socket, n: int) -> bytes:
-    buf = bytearray()
-    while len(buf) < n:
-        chunk = sock.recv(n - len(buf))
-        if not chunk:
-            raise EOFError("the server closed the connection")
-        buf += chunk
-    return bytes(buf)
-
-
 def guard_connection(cfg: dict) -> socket.socket:
     """The guard's connection to the server of ``cfg`` (the client's link keywords);
     ConnectionError with the server's answer if it refuses a guard."""
     host, port = cfg["host"], int(cfg["port"])
-    sock = socket.create_connection((host, port), timeout=float(cfg["connect_timeout_s"]))
-    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-    if cfg.get("tls_ca") is not None or cfg.get("tls_fingerprint") is not None:
-        ctx = client_context(cfg.get("tls_ca"), cfg.get("tls_fingerprint"))
-        sock = client_handshake(ctx, sock, host, port, cfg.get("tls_ca"),
-                                cfg.get("tls_fingerprint"))
-    sock.settimeout(float(cfg["read_timeout_s"]))
-    reply = exchange(sock, P.hello_request(cfg.get("token"), "madqn-keeper", role="guard"))
+    tls = cfg.get("tls_ca") is not None or cfg.get("tls_fingerprint") is not None
+    sock = open_link(host, port, float(cfg["connect_timeout_s"]), float(cfg["read_timeout_s"]),
+                     client_context(cfg.get("tls_ca"), cfg.get("tls_fingerprint")) if tls else None,
+                     cfg.get("tls_ca"), cfg.get("tls_fingerprint"))
+    reply = P.exchange(sock, P.hello_request(cfg.get("token"), "madqn-keeper", role="guard"))
     if reply.get("type") != "hello":
         sock.close()
         raise ConnectionError(f"the server refused a guard connection: {reply.get('code')}: "
@@ -108,7 +88,7 @@ def serve(sock: socket.socket, budget_s: float, commands: int, out) -> None:
             continue
         deadline = None
         silence_ms = 1000 * (time.monotonic() - armed_s)
-        exchange(sock, P.stop_request())
+        P.exchange(sock, P.stop_request())
         print(f"madqn.hardware.keeper: the control loop was silent {silence_ms:.0f} ms: sent "
               "stop (the robot holds; the next move resumes)", file=sys.stderr, flush=True)
         out.write(f"stall {token} {silence_ms:.1f}\n")

@@ -15,6 +15,7 @@ the connection stays usable).
 from __future__ import annotations
 
 import math
+import socket
 import struct
 from dataclasses import dataclass, field
 from typing import Any
@@ -103,6 +104,24 @@ def decode_body(body: bytes) -> dict[str, Any]:
     if not isinstance(msg.get("type"), str):
         raise FrameError("bad_json", 'message has no string field "type"')
     return msg
+
+
+def exchange(sock: socket.socket, msg: dict[str, Any]) -> dict[str, Any]:
+    """One request, one reply over ``sock`` (blocking, the socket's timeout)."""
+    sock.sendall(encode(msg))
+    header = recv_exact(sock, HEADER.size)
+    return decode_body(recv_exact(sock, frame_length(header)))
+
+
+def recv_exact(sock: socket.socket, n: int) -> bytes:
+    """Exactly ``n`` bytes from ``sock``; EOFError when the peer closes first."""
+    buf = bytearray()
+    while len(buf) < n:
+        chunk = sock.recv(n - len(buf))
+        if not chunk:
+            raise EOFError("the server closed the connection")
+        buf += chunk
+    return bytes(buf)
 
 
 def decode(frame: bytes) -> dict[str, Any]:

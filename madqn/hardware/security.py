@@ -173,3 +173,21 @@ def client_handshake(context: ssl.SSLContext, sock: socket.socket, host: str, po
         sock.close()
         raise ConnectionError(f"TLS handshake with the {where} failed (does it run with "
                               f"--tls-cert?): {exc}") from None
+
+
+def open_link(host: str, port: int, connect_timeout_s: float, read_timeout_s: float,
+              context: ssl.SSLContext | None = None, tls_ca: str | None = None,
+              tls_fingerprint: str | None = None) -> socket.socket:
+    """A TCP connection to a robot server (Nagle off: one small frame a control step),
+    under TLS when ``context`` is given, reading with ``read_timeout_s``; a
+    :class:`ConnectionError` naming the server when it cannot be reached."""
+    try:
+        sock = socket.create_connection((host, port), timeout=connect_timeout_s)
+    except OSError as exc:
+        raise ConnectionError(f"cannot reach the robot server at {host}:{port} "
+                              f"within {connect_timeout_s:g} s: {exc}") from None
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    if context is not None:
+        sock = client_handshake(context, sock, host, port, tls_ca, tls_fingerprint)
+    sock.settimeout(read_timeout_s)
+    return sock
