@@ -183,6 +183,7 @@ PLANTS: dict[str, str] = {
     "cc": "madqn.robot.cc:CCPlant",
     "twin": "madqn.robot.twin:TwinPlant",
     "nitinol": "madqn.robot.notched:NitinolPlant",
+    "mujoco": "madqn.robot.mujoco_plant:MujocoPlant",
     "remote": "madqn.hardware.client:RemotePlant",
 }
 
@@ -214,6 +215,7 @@ def construct(cls: type[Plant], **params) -> Plant:
 
 
 def make_plant(name: str, **params) -> Plant:
-    """Build a plant by name (``"cc"``, ``"twin"``, ``"nitinol"``, ``"remote"``) from flat
-    keyword names, e.g. ``make_plant("twin", payload_g=10.0, rod_d_mm=0.9)``."""
+    """Build a plant by name (``"cc"``, ``"twin"``, ``"nitinol"``, ``"mujoco"``,
+    ``"remote"``) from flat keyword names, e.g.
+    ``make_plant("twin", payload_g=10.0, rod_d_mm=0.9)``."""
     return construct(plant_class(name), **params)

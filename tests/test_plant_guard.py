@@ -8,7 +8,7 @@ from madqn.robot.cc import CCPlant
 
 
 def test_unknown_plant_lists_valid_names():
-    with pytest.raises(ValueError, match="cc, nitinol, remote, twin"):
+    with pytest.raises(ValueError, match="cc, mujoco, nitinol, remote, twin"):
         make_plant("banana")
 
 

@@ -1,0 +1,166 @@
+"""The dynamic twin: the twin's robot in MuJoCo behind the one Plant interface.
+
+Each control period the guarded command passes the twin's actuation delay and backlash
+(madqn.robot.effects, reused), becomes four motor pulls (cable-actuator controls) and
+MuJoCo integrates the period in substeps (``mj_step(model, data, nstep)``); the tracker
+(reused) then measures the tip. A fractional loop latency is a command that switches at
+its time within the period (the older command for the first fraction, then the newer),
+not the period-averaged pull the statics use. Dry friction: each cable's ``frictionloss``
+is set once a period to ``friction_N + T (1 - exp(-mu sum_j |theta_j|))`` from its current
+tension ``T`` (the twin's capstan coefficient ``capstan_mu``). See docs/models.md,
+"The dynamic twin".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import mujoco
+import numpy as np
+
+from madqn.plant import Plant, PlantState
+from madqn.robot.chain import Chain, motor_pulls
+from madqn.robot.effects import ActuationDelay, Backlash, EffectsConfig, Tracker
+from madqn.robot.mujoco_model import MM, DynamicParams, build_mjcf, cable_ctrl_m
+from madqn.robot.twin import NylonParams, SceneParams, SolverParams, TwinPlant, twin_params
+
+
+class MujocoPlant(Plant):
+    """The 16-disk PA12 robot with inertia, damping, cable friction and a hung payload.
+
+    Takes the twin's parameter groups plus :class:`DynamicParams`; :meth:`from_params` the
+    same values by flat name (``make_plant("mujoco", payload_g=30, string_mm=40, ...)``).
+    The scene is free space (the foam and the rod raise NotImplementedError).
+    ``mjcf_xml`` is the generated model (save it and open it in MuJoCo's viewer).
+    """
+
+    name = "mujoco"
+
+    @classmethod
+    def from_params(cls, effects: bool = True, **params) -> MujocoPlant:
+        """Build from flat names: the twin's (:func:`twin_params`) and DynamicParams'."""
+        dyn_names = {f.name for f in fields(DynamicParams)}
+        dyn = {k: v for k, v in params.items() if k in dyn_names and v is not None}
+        rest = {k: v for k, v in params.items() if k not in dyn_names}
+        return cls(*twin_params(effects, **rest), DynamicParams(**dyn))
+
+    @classmethod
+    def parameter_defaults(cls) -> dict:
+        """Every flat name :meth:`from_params` takes, with its default."""
+        return {**TwinPlant.parameter_defaults(),
+                **{f.name: f.default for f in fields(DynamicParams)}}
+
+    def __init__(self, robot: NylonParams | None = None, scene: SceneParams | None = None,
+                 effects: EffectsConfig | None = None, solver: SolverParams | None = None,
+                 dynamic: DynamicParams | None = None):
+        robot, scene = robot or NylonParams(), scene or SceneParams()
+        self.effects, solver = effects or EffectsConfig(), solver or SolverParams()
+        self.dynamic = dynamic or DynamicParams()
+        if scene.scene != "free":
+            raise NotImplementedError(
+                f"scene {scene.scene!r} on plant=mujoco: the foam's height-field contact and "
+                "the rod (force push and position-held) are not built yet; use scene=free")
+        if scene.payload_from_s > 0 and scene.payload_g > 0:
+            raise NotImplementedError("a payload hung during the run (payload_from_s > 0) "
+                                      "on plant=mujoco; hang it from the start")
+        super().__init__(dt_s=solver.dt_s, r_mm=robot.r_mm, q_limit_mm=robot.cable_travel_mm,
+                         per_motor=True)
+        self.params, self.payload_g = robot, float(scene.payload_g)
+        self.n_disks = int(robot.n_disks)
+        self.mjcf_xml = build_mjcf(robot, self.dynamic, scene.gravity, self.payload_g)
+        self.model = mujoco.MjModel.from_xml_string(self.mjcf_xml)
+        self.data = mujoco.MjData(self.model)
+        n_sub = solver.dt_s / self.dynamic.timestep_s
+        if abs(n_sub - round(n_sub)) > 1e-9 * n_sub:
+            raise ValueError(f"timestep_s {self.dynamic.timestep_s} does not divide the "
+                             f"control period {solver.dt_s} s")
+        self.n_substeps = int(round(n_sub))
+        self._z_top_m = (0.5 * robot.gap_mm + robot.disk_mm) * MM
+        self._bodies = np.arange(1, self.n_disks + 1)  # disk bodies 1..n (0 is the world)
+        self._tip = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "tip")
+        self._hook = (mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "hook")
+                      if self.payload_g > 0 and not self.dynamic.payload_rigid else -1)
+        # the rest pose (q = 0) is the chain's statics under the same weights
+        self._rest_chain = Chain(np.full(self.n_disks, robot.k_joint_Nmm_per_rad),
+                                 robot.gap_mm, robot.disk_mm, robot.r_mm,
+                                 robot.k_cable_N_per_mm, robot.pretension_N,
+                                 stop_deg=robot.stop_deg, max_iter=solver.max_newton_iter)
+        self._weights = TwinPlant(robot, scene, EffectsConfig.off(), solver).scene.loads(
+            0.0, self.n_disks, robot.disk_g)[0]
+        whole = math.floor(self.effects.latency_periods(solver.dt_s))
+        self.frac = self.effects.latency_periods(solver.dt_s) - whole
+        self.delay = ActuationDelay(whole)  # the whole periods; the fraction switches below
+        self.backlash = Backlash(self.effects.backlash_mm)
+        self.tracker = Tracker(self.effects.noise_mm, self.effects.bias_mm, self.effects.dropout_p)
+        self._q_prev = np.zeros(2)
+
+    # -- the model ------------------------------------------------------------------------
+    def _reset_model(self, rng: np.random.Generator) -> None:
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self._rest_chain.reset()
+        self._rest_chain.solve(motor_pulls(np.zeros(2)), self._weights)
+        d.qpos[:self.n_disks] = self._rest_chain.theta
+        d.ctrl[:4] = cable_ctrl_m(self.params, motor_pulls(np.zeros(2)))
+        mujoco.mj_kinematics(m, d)
+        if self._hook >= 0:  # the string hangs along gravity: undo the tip's rotation
+            quat = np.empty(4)
+            mujoco.mju_negQuat(quat, d.xquat[m.jnt_bodyid[self._hook]])
+            adr = m.jnt_qposadr[self._hook]
+            d.qpos[adr:adr + 4] = quat
+        mujoco.mj_forward(m, d)
+        self.delay.reset(np.zeros(2))
+        self.backlash.reset(np.zeros(2))
+        self.tracker.reset(rng)
+        self._q_prev = np.zeros(2)
+
+    def _update_friction(self) -> None:
+        """Each cable's frictionloss from its tension now and the wrap angle (capstan)."""
+        wrap = 0.0
+        for th in self.data.qpos[:self.n_disks]:  # a fixed order, joint by joint
+            wrap += abs(float(th))
+        loss = 1.0 - math.exp(-self.effects.capstan_mu * wrap)
+        tension = -self.data.actuator_force[:4]
+        self.model.tendon_frictionloss[:4] = self.dynamic.friction_N + np.maximum(tension,
+                                                                                  0.0) * loss
+
+    def _run(self, q_mm: np.ndarray, n_steps: int) -> np.ndarray:
+        """Hold the motors at the backlash's output for ``q_mm`` for ``n_steps`` substeps."""
+        q_act = self.backlash(q_mm)
+        if n_steps > 0:
+            self.data.ctrl[:4] = cable_ctrl_m(self.params, motor_pulls(q_act))
+            mujoco.mj_step(self.model, self.data, nstep=n_steps)
+        return q_act
+
+    def _solve(self, q_mm: np.ndarray) -> PlantState:
+        if self.effects.capstan_mu > 0 or self.dynamic.friction_N > 0:
+            self._update_friction()
+        q_new = self.delay(q_mm)
+        if self.frac > 0:  # the older command for the first fraction of the period
+            first = int(round(self.frac * self.n_substeps))
+            self._run(self._q_prev, first)
+            q_act = self._run(q_new, self.n_substeps - first)
+        else:
+            q_act = self._run(q_new, self.n_substeps)
+        self._q_prev = q_new
+        if not np.all(np.isfinite(self.data.qpos)):
+            raise RuntimeError(f"MuJoCo diverged at t = {self.t_s:.3f} s (timestep "
+                               f"{self.dynamic.timestep_s} s); choose a smaller one")
+        pts = self.backbone_mm()
+        tip = pts[-1].copy()
+        return PlantState(true_tip_mm=tip, measured_tip_mm=self.tracker.measure(tip, self.rng),
+                          contact_N=0.0, backbone_mm=pts, payload_g=self.payload_g,
+                          extra={"q_actuated_mm": q_act})
+
+    def backbone_mm(self) -> np.ndarray:
+        """Base and the top of each disk (n+1, 3), mm (the chain's points)."""
+        d = self.data
+        pts = np.zeros((self.n_disks + 1, 3))
+        xmat = d.xmat[self._bodies].reshape(-1, 3, 3)
+        pts[1:] = (d.xpos[self._bodies] + xmat[:, :, 2] * self._z_top_m) / MM
+        return pts
+
+    def tip_now_mm(self) -> np.ndarray:
+        """The model's tip (3,) mm at the current substep (no tracker)."""
+        return self.data.site_xpos[self._tip] / MM
