@@ -1,0 +1,140 @@
+"""plant=mujoco, the dynamic twin: the same robot as the chain (statics), its numerics
+(convergence at the prior's corners), the quasi-static limit of KMOC, the Plant interface.
+docs/models.md, "The dynamic twin"."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from madqn.agents import KMOC
+from madqn.metrics import rms
+from madqn.plant import make_plant
+from madqn.robot.chain import motor_pulls
+from madqn.robot.mujoco_model import DynamicParams, cable_ctrl_m
+from madqn.robot.mujoco_plant import MujocoPlant
+from madqn.run import run_trajectory
+from madqn.task import circle
+
+# twelve pulls (pitch, yaw) mm up to the 7 mm travel: each axis alone both ways, diagonals,
+# and uneven mixes; each from the straight robot (where the stops engage on part of an axis
+# the chain can have two equilibria; from the straight robot both engines take the same)
+PULLS_MM = [(2.0, 0.0), (7.0, 0.0), (-7.0, 0.0), (0.0, 4.0), (0.0, 7.0), (0.0, -7.0),
+            (3.5, 3.5), (7.0, 7.0), (-7.0, 7.0), (5.0, -2.0), (-2.5, -6.0), (1.0, 6.5)]
+# a heavy damping settles the statics fast; damping does not move the equilibrium
+SETTLE = dict(effects=False, payload_rigid=True, damping_Nmm_s_per_rad=3.0)
+LIGHT_STIFF = dict(disk_g=0.035, k_cable_N_per_mm=60.0)  # the prior's corner
+
+
+def settle(plant: MujocoPlant, max_periods: int = 60, tol_rad_s: float = 1e-6) -> np.ndarray:
+    """Hold the command until every joint is still; the tip (3,) mm."""
+    for _ in range(max_periods):
+        obs = plant.step([0.0, 0.0])
+        if np.abs(plant.data.qvel).max() < tol_rad_s:
+            return obs.true_tip_mm
+    raise AssertionError(f"not settled in {max_periods} periods")
+
+
+@pytest.mark.parametrize("payload_g", [0.0, 10.0, 30.0])
+def test_settled_robot_is_the_chain_statics(payload_g):
+    dyn = make_plant("mujoco", payload_g=payload_g, **SETTLE)
+    twin = make_plant("twin", effects=False, payload_g=payload_g)
+    worst = 0.0
+    for q in PULLS_MM:
+        dyn.reset(seed=0)
+        twin.reset(seed=0)
+        dyn.step(q)
+        tip = settle(dyn)
+        worst = max(worst, float(np.abs(tip - twin.step(q).true_tip_mm).max()))
+    assert worst < 0.1, f"max tip difference {worst:.3g} mm at {payload_g} g"
+    assert worst < 1e-3  # what it is: the residual motion of the settling
+
+
+def test_rest_pose_is_the_chain_rest_pose_hung_or_rigid():
+    for rigid in (True, False):
+        dyn = make_plant("mujoco", effects=False, payload_g=30.0, payload_rigid=rigid)
+        twin = make_plant("twin", effects=False, payload_g=30.0)
+        a, b = dyn.reset(seed=0).true_tip_mm, twin.reset(seed=0).true_tip_mm
+        assert np.abs(a - b).max() < 1e-9
+        assert np.abs(dyn.data.qacc).max() < 1e-3  # at rest: the chain's pose is MuJoCo's
+
+
+def _circle_tips(timestep_s: float, **params) -> np.ndarray:
+    """Tip (T, 3) mm each period on a cable-space circle after a ramp, effects off."""
+    plant = make_plant("mujoco", effects=False, timestep_s=timestep_s, **params)
+    plant.reset(seed=0)
+    centre, radius, n = np.array([1.5, 1.5]), 1.0, 80
+    ramp = np.linspace(0.0, 1.0, 11)[1:, None] * (centre + [radius, 0.0])
+    ang = 2 * np.pi * np.arange(n) / n
+    path = np.vstack([ramp, centre + radius * np.stack([np.cos(ang), np.sin(ang)], 1)])
+    return np.array([plant.step(q - plant.q_mm).true_tip_mm for q in path])
+
+
+@pytest.mark.parametrize("payload", [dict(), dict(payload_g=30.0),
+                                     dict(payload_g=30.0, payload_rigid=True)])
+def test_halving_the_step_moves_the_tip_under_10_um_at_the_corner(payload):
+    h = DynamicParams().timestep_s
+    a = _circle_tips(h, **LIGHT_STIFF, **payload)
+    b = _circle_tips(h / 2, **LIGHT_STIFF, **payload)
+    assert np.abs(a - b).max() < 0.01
+
+
+def _kmoc_rms(plant_name: str, seeds, **params) -> np.ndarray:
+    """KMOC's RMS (mm) per seed over a slow path's track phase."""
+    # a sixteenth of a 240 s circle (15 s of track): slow enough for the quasi-static
+    # limit, short enough for the test
+    path = circle(center_mm=(8.0, 8.0), radius_mm=5.0, period_s=240.0, loops=0.0625)
+    plants = [make_plant(plant_name, **params) for _ in seeds]
+    res = run_trajectory(plants, KMOC(n_seeds=len(seeds)), path, lead_in_steps=100,
+                         progress=False, seeds=list(seeds))
+    track = res.steps[res.steps.phase == "track"]
+    return np.array([rms(track[track.seed == s].error_mm) for s in sorted(track.seed.unique())])
+
+
+def test_kmoc_quasi_static_limit_agrees_on_the_two_engines():
+    # the same robot on both: the capstan off (a stiffness factor on the twin, a friction on
+    # MuJoCo: two models of one loss), noise, bias, dropout and backlash on, 30 g rigid
+    common = dict(payload_g=30.0, capstan_mu=0.0)
+    seeds = (0, 1, 2)
+    twin = _kmoc_rms("twin", seeds, **common)
+    dyn = _kmoc_rms("mujoco", seeds, payload_rigid=True, **common)
+    spread = max(np.ptp(twin), np.ptp(dyn))
+    print(f"KMOC RMS mm, twin {np.round(twin, 4)}, mujoco {np.round(dyn, 4)}")
+    assert abs(dyn.mean() - twin.mean()) <= spread, (twin, dyn)
+
+
+def test_plant_interface_guard_reset_and_registry():
+    p = make_plant("mujoco", payload_g=10.0)
+    assert isinstance(p, MujocoPlant) and p.per_motor and p.q_limit_mm == 7.0
+    first = p.reset(seed=3)
+    assert first.t_s == 0.0 and first.tip_mm.shape == (3,)
+    p.step([0.3, -0.2])
+    refused = p.step([np.nan, 0.0])
+    assert refused.refused and np.allclose(refused.q_mm, [0.3, -0.2])
+    clamped = p.step([1e9, -1e9])
+    assert clamped.clamped and np.allclose(clamped.q_mm, [7.0, -7.0])
+    again = p.reset(seed=3)
+    assert np.array_equal(again.tip_mm, first.tip_mm) and again.t_s == 0.0
+    assert np.allclose(p.home().q_mm, 0.0)
+    model = mujoco.MjModel.from_xml_string(p.mjcf_xml)  # the viewer's file is a model
+    assert model.nbody == 16 + 2 and model.ntendon == 4
+    assert set(DynamicParams.__dataclass_fields__) <= set(MujocoPlant.parameter_defaults())
+
+
+def test_latency_switches_within_the_period():
+    # 25 ms = half a period: the new command acts for the second half of the period only,
+    # so the tip is where the undelayed robot is half a period after the command
+    half = make_plant("mujoco", effects=False, latency_ms=25.0)
+    ref = make_plant("mujoco", effects=False)
+    half.reset(seed=0)
+    ref.reset(seed=0)
+    tip = half.step([1.0, 0.0]).true_tip_mm
+    ref.data.ctrl[:4] = cable_ctrl_m(ref.params, motor_pulls(np.array([1.0, 0.0])))
+    mujoco.mj_step(ref.model, ref.data, nstep=ref.n_substeps // 2)
+    assert np.abs(tip - ref.backbone_mm()[-1]).max() < 1e-6  # the first half: at rest
+    assert np.abs(tip - ref.reset(seed=0).true_tip_mm).max() > 0.1  # it did move
+
+
+def test_unbuilt_scenes_say_what_is_missing():
+    for scene in ("foam", "rod"):
+        with pytest.raises(NotImplementedError, match="not built"):
+            make_plant("mujoco", scene=scene)
