@@ -12,6 +12,7 @@ from madqn.plant import make_plant
 from madqn.robot.chain import motor_pulls
 from madqn.robot.mujoco_model import DynamicParams, cable_ctrl_m
 from madqn.robot.mujoco_plant import MujocoPlant
+from madqn.robot.mujoco_probe import step_response
 from madqn.run import run_trajectory
 from madqn.task import circle
 
@@ -138,3 +139,11 @@ def test_unbuilt_scenes_say_what_is_missing():
     for scene in ("foam", "rod"):
         with pytest.raises(NotImplementedError, match="not built"):
             make_plant("mujoco", scene=scene)
+
+
+def test_step_response_swings_near_the_hand_estimate():
+    r = step_response(string_mm=10.0, duration_s=1.5)
+    assert r.t_s.shape == (r.tip_mm.shape[0],) and r.tip_mm.shape[1] == 3
+    assert r.overshoot > 0.0 and 0.0 < r.settling_s < 1.5
+    assert abs(r.swing_hz / r.swing_hz_estimate - 1.0) < 0.2
+    assert np.abs(r.tip_mm[-1] - r.final_mm).max() < 0.05  # it settles on the chain's statics
