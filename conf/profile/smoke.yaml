@@ -25,3 +25,4 @@ nitinol:
     square: {loops: 0.05}
 shield_sweep: {K_mm: [1.0, 2.0], beta: [0.1]}
 consistent: {points_per_wave: 4, max_waves: 2, members: 2}
+dynamics: {duration_s: 1.0}

@@ -42,9 +42,10 @@ _CHUNK = 1 << 20
 log = logging.getLogger("pipeline")
 
 
-def library_versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for lib in LIBRARIES:
+def library_versions(libraries: Iterable[str] = LIBRARIES, base: bool = True) -> dict[str, str]:
+    """The versions of ``libraries`` (and, with ``base``, of Python)."""
+    out = {"python": platform.python_version()} if base else {}
+    for lib in libraries:
         try:
             out[lib] = metadata.version(lib)
         except metadata.PackageNotFoundError:

@@ -16,6 +16,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 from hydra.core.config_store import ConfigStore
 
 from madqn import history_match
+from madqn.robot.mujoco_model import DynamicParams
 from madqn.run import STACK_SLOTS
 from madqn.shield import ShieldConfig
 from madqn.task import TaskConfig
@@ -50,6 +51,8 @@ class PlantConf:
     read_timeout_s: float = 1.0
     # false: a robot that cannot set a condition's scene runs in its own (logged)
     scene_check: bool = True
+    # plant=mujoco only (conf/plant/mujoco.yaml): the dynamic twin's own parameters
+    dynamic: DynamicConf | None = None
 
 
 @dataclass
@@ -147,6 +150,7 @@ def controller_kinds() -> list[str]:
 
 # The task's readings: the fields and defaults of madqn.task.TaskConfig.
 TaskConf = schema_of(TaskConfig, "TaskConf")
+DynamicConf = schema_of(DynamicParams, "DynamicConf")
 
 # The shield of Algorithm 2: the fields and defaults of madqn.shield.ShieldConfig.
 ShieldConf = schema_of(ShieldConfig, "ShieldConf")
@@ -243,6 +247,16 @@ class ShieldSweepConf:
 
 
 @dataclass
+class DynamicsConf:
+    """The cable step of the dynamics stage (assumption: a 1 mm pitch pull, about 18 deg of
+    bend, under the paper's largest payload, long enough for the swing to settle)."""
+
+    q_step_mm: list[float] = field(default_factory=lambda: [1.0, 0.0])
+    payload_g: float = 30.0
+    duration_s: float = 4.0
+
+
+@dataclass
 class FiguresConf:
     out_dir: str = "figures"
 
@@ -312,6 +326,7 @@ class Config:
     collision: CollisionConf = field(default_factory=CollisionConf)
     nitinol: NitinolConf = field(default_factory=NitinolConf)
     shield_sweep: ShieldSweepConf = field(default_factory=ShieldSweepConf)
+    dynamics: DynamicsConf = field(default_factory=DynamicsConf)
     figures: FiguresConf = field(default_factory=FiguresConf)
     robustness: RobustnessConf = field(default_factory=RobustnessConf)
     consistent: ConsistentConf = field(default_factory=ConsistentConf)

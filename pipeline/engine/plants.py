@@ -52,8 +52,8 @@ def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict 
             log.warning("plant=cc models no loads: payload %s g and scene %r ignored", payload_g,
                         scene)
         return [make_plant("cc") for _ in range(n)]
-    if kind != "twin":
-        raise ValueError(f"unknown plant kind {kind!r}; valid names: cc, remote, twin")
+    if kind not in ("twin", "mujoco"):
+        raise ValueError(f"unknown plant kind {kind!r}; valid names: cc, mujoco, remote, twin")
     kw = dict(params if params is not None else OmegaConf.to_container(cfg.robot.params))
     if model == "twin" and cfg.robot.get("calibration"):  # explicit params win
         kw = {**calibrated_params(cfg), **kw}
@@ -61,6 +61,9 @@ def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict 
     kw["payload_g"] = float(payload_g)
     if model == "twin":
         kw.update({"scene": scene, **scene_kwargs(cfg, scene), **scene_params})
+    if kind == "mujoco" and model == "twin":  # the nitinol tube stays quasi-static
+        kw.update(OmegaConf.to_container(cfg.plant.dynamic))
+        model = "mujoco"
     return [make_plant(model, **kw) for _ in range(n)]
 
 

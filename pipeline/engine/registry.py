@@ -66,6 +66,9 @@ STAGES: dict[str, Stage] = {s.name: s for s in (
     Stage("shield_sweep", "shield sensitivity to K and beta", cost_s=130),
     # probes the noiseless model itself, so it is not recorded from a robot
     Stage("jacobian", "the twin's Jacobian against the CC model's, per payload", robot=None),
+    # probes the noiseless models too: MuJoCo's step response beside the twin's
+    Stage("dynamics", "the tip's response to a cable step under the hung 30 g, both engines",
+          robot=None, cost_s=5),
     Stage("figures", "every figure and the results tables", data=False, robot=None),
     Stage("tables", "the results tables alone", data=False, robot=None),
     # after figures (which writes the tables too): its files and index.html beside them

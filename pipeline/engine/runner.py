@@ -138,8 +138,18 @@ class Resolver:
             self.inputs[name] = (config, extra)
             ups = {u: self.key(u) for u in mod.upstream(self.cfg)}
             self.keys[name] = cache_mod.make_key(name, dict(config, **extra), ups, self.code,
-                                                 self.versions)
+                                                 self.versions_of(name))
         return self.keys[name]
+
+    def versions_of(self, name: str) -> dict[str, str]:
+        """The library versions that key stage ``name``: MuJoCo's only where it runs (the
+        dynamic twin's stages, and those declaring it in ``LIBRARIES``)."""
+        config, _ = self.inputs[name]
+        plant = config.get("plant") if isinstance(config.get("plant"), dict) else {}
+        libs = getattr(stage_module(name), "LIBRARIES", ())
+        if plant.get("kind") == "mujoco":
+            libs = (*libs, "mujoco")
+        return {**self.versions, **cache_mod.library_versions(libs, base=False)}
 
     def ensure(self, name: str, force: bool = False) -> cache_mod.Entry:
         if name in self.entries and not force:
@@ -161,7 +171,7 @@ class Resolver:
         def compute(tmp):
             reason = why.explain(why.newest_manifest(self.cache.root / name, key),
                                  dict(config, **extra), upstream_keys, self.code,
-                                 self.versions)
+                                 self.versions_of(name))
             log.info("[%s] computing %s: %s", name, key, reason)
             computed.append(time.time())
             strict = getattr(mod, "STRICT", True)
@@ -183,7 +193,7 @@ class Resolver:
 
         entry = self.cache.get_or_compute(
             name, key, compute, force=force,
-            manifest_extra={"versions": self.versions, "code": self.code,
+            manifest_extra={"versions": self.versions_of(name), "code": self.code,
                             "upstream": upstream_keys, "key_extra": extra},
             on_wait=lambda: log.info("[%s] waiting: another run is computing %s", name, key))
         if computed:

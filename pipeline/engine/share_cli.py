@@ -49,9 +49,15 @@ def _entry_size(e: Entry) -> int:
 def _foreign(entries: Iterable[Entry]) -> int:
     """How many of ``entries`` were computed by other code or libraries than this
     checkout's (their keys are not the ones its runs ask for)."""
-    code, versions = cache_mod.source_fingerprint(), cache_mod.library_versions()
-    return sum(1 for e in entries
-               if (e.manifest.get("code"), e.manifest.get("versions")) != (code, versions))
+    code = cache_mod.source_fingerprint()
+
+    def versions(e: Entry) -> dict:  # a stage's own libraries (MuJoCo's) are the installed ones
+        own = {k: v for k, v in e.manifest.get("versions", {}).items()
+               if k not in cache_mod.LIBRARIES and k != "python"}
+        return {**cache_mod.library_versions(), **cache_mod.library_versions(own, base=False)}
+
+    return sum(1 for e in entries if e.manifest.get("code") != code
+               or e.manifest.get("versions") != versions(e))
 
 
 def cli(argv: Sequence[str], out: TextIO | None = None, err: TextIO | None = None) -> int:

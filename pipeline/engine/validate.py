@@ -20,7 +20,7 @@ from madqn import validate as v
 from madqn.validate import InvalidValue
 from pipeline.engine.config import HW_TRAIN_INITS, NITINOL_INITS, controller_kinds
 
-PLANT_KINDS = ("cc", "twin", "remote")
+PLANT_KINDS = ("cc", "twin", "mujoco", "remote")
 ROBOT_MODELS = ("twin", "nitinol")
 SOURCES = ("sim", "recorded")
 # ConfigStore names that are not options of a group (the schema leaks into the choices)
@@ -114,11 +114,24 @@ def _plant(c: dict) -> None:
                                    val) from None
         elif isinstance(val, int | float) and not isinstance(val, bool):
             v.check_number(f"effects.params.{k}", val, 0.0)
+    if p["kind"] == "mujoco":
+        _dynamic(p.get("dynamic") or {})
     for k in ("payload_g", "payload_from_s"):
         for where in ("robot.params", "nitinol.robot"):
             node = c["robot"]["params"] if where == "robot.params" else c["nitinol"]["robot"]
             if k in node:
                 v.check_number(f"{where}.{k}", node[k], 0.0)
+
+
+def _dynamic(dynamic: dict) -> None:
+    """plant.dynamic: each value as madqn.robot.mujoco_model.DynamicParams checks it."""
+    from madqn.robot.mujoco_model import DynamicParams
+
+    for k, val in dynamic.items():
+        try:
+            DynamicParams(**{k: val})
+        except (TypeError, ValueError) as exc:
+            raise InvalidValue(f"plant.dynamic.{k}", str(exc).split(", got")[0], val) from None
 
 
 # an agent field's range, checked wherever a kind has the field: (low, high, low open)

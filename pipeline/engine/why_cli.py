@@ -21,7 +21,7 @@ def report(resolver, stage: str) -> list[str]:
         config, extra = resolver.inputs[name]
         ups = {u: resolver.key(u) for u in stage_module(name).upstream(resolver.cfg)}
         reason = why.explain(why.newest_manifest(resolver.cache.root / name, key),
-                             dict(config, **extra), ups, resolver.code, resolver.versions)
+                             dict(config, **extra), ups, resolver.code, resolver.versions_of(name))
         lines.append(f"{name}: miss {key}: {reason}")
     return lines
 

@@ -24,6 +24,7 @@ from pipeline.figures import (
     fig_jacobian,
     fig_reproduced_vs_reported,
     fig_shield_sensitivity,
+    fig_step_response,
     style,
 )
 from pipeline.results.stage_frames import Summary
@@ -31,7 +32,7 @@ from pipeline.results.stage_frames import Summary
 FIGURES: dict[str, ModuleType] = {m.NAME: m for m in (
     fig04_rewards, fig06_hw_training, fig07_trajectory, fig08_payload_point,
     fig09_payload_trajectory, fig10_foam, fig11_collision, fig12_nitinol,
-    fig_shield_sensitivity, fig_jacobian, fig_reproduced_vs_reported)}
+    fig_shield_sensitivity, fig_jacobian, fig_step_response, fig_reproduced_vs_reported)}
 
 
 # drawing seconds at the paper's sizes (one process, a 2-core machine, PNG and PDF); they
@@ -40,7 +41,7 @@ COST: dict[str, float] = {
     "fig_reproduced_vs_reported": 4.6, "fig10_foam": 4.0, "fig07_trajectory": 3.9,
     "fig12_nitinol": 3.1, "fig09_payload_trajectory": 2.6, "fig11_collision": 2.4,
     "fig06_hw_training": 2.3, "fig04_rewards": 2.0, "fig08_payload_point": 1.8,
-    "fig_jacobian": 1.6, "fig_shield_sensitivity": 1.1}
+    "fig_jacobian": 1.6, "fig_shield_sensitivity": 1.1, "fig_step_response": 1.0}
 
 
 def make_all(summaries: Mapping[str, Summary], out_dir: str | Path, jobs: int = 1,

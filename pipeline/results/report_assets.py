@@ -69,6 +69,11 @@ FIGURES: tuple[PaperFigure, ...] = (
                 "Not in the paper: the twin's tip Jacobian (finite differences, noiseless) "
                 "against the constant-curvature model's over the workspace, at each payload, "
                 "the mechanism Sec. IV-D names for KMOC's errors."),
+    PaperFigure("fig_step_response", "the tip's step response under the hung 30 g", None, None,
+                "Not in the paper: the tip after a cable step with 30 g hung at it, in MuJoCo "
+                "(the dynamic twin, the payload on a string and rigidly fixed) and on the "
+                "quasi-static twin; overshoot, settling time and the swing frequency against "
+                "its hand estimate."),
     PaperFigure("fig_shield_sensitivity", "shield sensitivity (K, beta)", None, None,
                 "Not in the paper (it fixes K = 2 mm, beta = 0.1): the RMS error of the swept "
                 "path against K, one line per beta; bars the range over seeds."),
@@ -83,7 +88,8 @@ STAGE_FIGURE = {"sim_train": "fig04_rewards", "hw_train": "fig06_hw_training",
                 "trajectory": "fig07_trajectory", "payload": "fig09_payload_trajectory",
                 "foam": "fig10_foam", "collision": "fig11_collision",
                 "nitinol": "fig12_nitinol", "shield_sweep": "fig_shield_sensitivity",
-                "jacobian": "fig_jacobian", "tables": "fig_reproduced_vs_reported"}
+                "jacobian": "fig_jacobian", "dynamics": "fig_step_response",
+                "tables": "fig_reproduced_vs_reported"}
 # verdict word -> CSS class (the colour; the word is always shown beside it)
 VERDICT_CLASS = {"holds": "good", "reproduced": "good", "deviates": "warn",
                  "inconclusive": "open", "contradicted": "bad"}

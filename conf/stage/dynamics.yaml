@@ -1,0 +1,2 @@
+# the tip's response to a cable step under the hung 30 g: MuJoCo (hung, rigid) and the twin
+name: dynamics
