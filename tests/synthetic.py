@@ -207,7 +207,24 @@ def synthetic_summaries(levels: Levels | None = None) -> dict[str, Summary]:
             "trajectory": _summary(traj), "payload": _summary(pay), "foam": _summary(foam),
             "collision": _collision(rep["collision"], at("collision", "circle/rod", 0.2)),
             "nitinol": _summary(nit), "shield_sweep": _summary(sweep),
-            "jacobian": _jacobian()}
+            "jacobian": _jacobian(), "dynamics": _dynamics()}
+
+
+def _dynamics() -> Summary:
+    """Step responses: a damped swing on each MuJoCo engine, the twin's step one period on."""
+    t = np.linspace(0.0, 2.0, 401)
+    rows, episodes = [], []
+    for engine, hz, over in (("mujoco_hung", 3.0, 0.2), ("mujoco_rigid", 9.0, 0.6)):
+        along = 5.0 * (1 - (1 + over) * np.exp(-3 * t) * np.cos(2 * np.pi * hz * t))
+        rows.append(pd.DataFrame({"engine": engine, "t_s": t, "x_mm": along,
+                                  "y_mm": 0.1 * np.sin(2 * np.pi * hz * t), "z_mm": 0.0}))
+        episodes.append({"engine": engine, "overshoot": over, "settling_s": 1.0,
+                         "swing_hz": hz, "swing_hz_estimate": 0.9 * hz, "final_x_mm": 5.0,
+                         "final_y_mm": 0.0, "final_z_mm": 0.0})
+    tt = np.arange(41) * 0.05
+    rows.append(pd.DataFrame({"engine": "twin", "t_s": tt, "x_mm": np.where(tt > 0, 5.0, 0.0),
+                              "y_mm": 0.0, "z_mm": 0.0}))
+    return Summary(pd.concat(rows, ignore_index=True), pd.DataFrame(episodes), {})
 
 
 def _jacobian() -> Summary:

@@ -62,8 +62,9 @@ LETTER = re.compile(r"^\(([a-z])\) \S")
 def recorded_figures() -> dict[str, Figure]:
     """Every figure drawn (laid out, not saved) from the shipped recorded set."""
     summaries = recorded(RECORDED_DIR)
-    # the Jacobian probe runs on the model itself and is never recorded from a robot
-    unrecorded = {name for name, m in figures.FIGURES.items() if m.STAGE == "jacobian"}
+    # the probes (Jacobian, step response) run on the models and are never recorded
+    unrecorded = {name for name, m in figures.FIGURES.items()
+                  if m.STAGE in ("jacobian", "dynamics")}
     drawn = {name: figures.render(name, summaries) for name in figures.FIGURES
              if name not in unrecorded}
     assert all(fig is not None for fig in drawn.values()), drawn
