@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from madqn.plant import make_plant
-from madqn.robot import cc, chain
+from madqn.robot import cc, chain, geometry
 from madqn.robot.scene import Foam
 from madqn.robot.twin import TwinPlant
 
@@ -56,7 +56,7 @@ def test_stiff_cables_reproduce_geometric_chain():
     for q in ([1.0, 0.0], [2.0, 3.0], [-3.5, 1.0]):
         q = np.array(q)
         pts, _ = ch.solve(chain.motor_pulls(q), np.zeros((17, 3)))
-        ref = chain.kinematics(chain.geometric_angles(q, 16, GAP, R), GAP, DISK, np.zeros(16))[0]
+        ref = chain.kinematics(geometry.geometric_angles(q, 16, GAP, R), GAP, DISK, np.zeros(16))[0]
         assert np.max(np.abs(pts[-1] - ref[-1])) < 0.01
 
 
