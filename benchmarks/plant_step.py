@@ -1,4 +1,5 @@
-"""Median cost of one warm plant step (after compile) for cc, twin variants and nitinol.
+"""Median cost of one warm plant step (after compile) for cc, twin variants and nitinol,
+and the MuJoCo control period beside the twin's step at the defaults and the prior's corners.
 
 Run: ``NUMBA_NUM_THREADS=1 python benchmarks/plant_step.py`` (one core, no threading).
 """
@@ -47,12 +48,35 @@ def median_step_us(name: str, params: dict, n_steps: int = 2000) -> float:
     return float(np.median(times) * 1e6)
 
 
+# the dynamic twin beside the twin: the defaults and the prior's corners (conf/consistent:
+# disk_g 0.035-0.5 g, k_cable 0.3-60 N/mm), without and with 30 g (hung, and rigid)
+LIGHT_STIFF = {"disk_g": 0.035, "k_cable_N_per_mm": 60.0}
+HEAVY_SOFT = {"disk_g": 0.5, "k_cable_N_per_mm": 0.3}
+DYNAMIC_CASES = {
+    "defaults, 0 g": {},
+    "defaults, 30 g hung": {"payload_g": 30.0},
+    "defaults, 30 g rigid": {"payload_g": 30.0, "payload_rigid": True},
+    "light+stiff, 0 g": LIGHT_STIFF,
+    "light+stiff, 30 g hung": {**LIGHT_STIFF, "payload_g": 30.0},
+    "heavy+soft, 0 g": HEAVY_SOFT,
+    "heavy+soft, 30 g hung": {**HEAVY_SOFT, "payload_g": 30.0},
+}
+DYNAMIC_ONLY = ("payload_rigid",)  # names the twin does not take
+
+
 def main() -> None:
     torch.set_num_threads(1)
     results = {label: median_step_us(name, params) for label, (name, params) in CASES.items()}
     print(f"{'plant':<15} {'median step (us)':>17} {'x cc':>8}")
     for label, us in results.items():
         print(f"{label:<15} {us:17.1f} {us / results['cc']:8.1f}")
+    print(f"\n{'case':<24} {'twin step (us)':>15} {'mujoco period (us)':>19} "
+          f"{'us/substep':>11} {'x twin':>7}")
+    for label, params in DYNAMIC_CASES.items():
+        twin = median_step_us("twin", {k: v for k, v in params.items() if k not in DYNAMIC_ONLY})
+        dyn = median_step_us("mujoco", params, n_steps=400)
+        n_sub = make_plant("mujoco", **params).n_substeps
+        print(f"{label:<24} {twin:15.1f} {dyn:19.1f} {dyn / n_sub:11.1f} {dyn / twin:7.1f}")
 
 
 if __name__ == "__main__":

@@ -47,7 +47,7 @@ def test_settled_robot_is_the_chain_statics(payload_g):
         tip = settle(dyn)
         worst = max(worst, float(np.abs(tip - twin.step(q).true_tip_mm).max()))
     assert worst < 0.1, f"max tip difference {worst:.3g} mm at {payload_g} g"
-    assert worst < 1e-3  # what it is: the residual motion of the settling
+    assert worst < 1e-4  # what it is (3e-6 mm): the residual motion of the settling
 
 
 def test_rest_pose_is_the_chain_rest_pose_hung_or_rigid():
