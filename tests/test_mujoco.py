@@ -136,9 +136,22 @@ def test_latency_switches_within_the_period():
 
 
 def test_unbuilt_scenes_say_what_is_missing():
-    for scene in ("foam", "rod"):
+    for scene, mode in (("foam", "force"), ("rod", "position")):
         with pytest.raises(NotImplementedError, match="not built"):
-            make_plant("mujoco", scene=scene)
+            make_plant("mujoco", scene=scene, rod_mode=mode)
+
+
+def test_force_rod_settles_on_the_chain_statics():
+    rod = dict(scene="rod", rod_mode="force", rod_contacts_s=((0.0, 1e9),), rod_ramp_s=0.0)
+    dyn = make_plant("mujoco", payload_g=10.0, **rod, **SETTLE)
+    twin = make_plant("twin", effects=False, payload_g=10.0, **rod)
+    for q in ((3.0, 1.0), (-2.0, -4.0)):
+        dyn.reset(seed=0)
+        twin.reset(seed=0)
+        obs = dyn.step(q)
+        expected = twin.step(q)
+        assert np.abs(settle(dyn) - expected.true_tip_mm).max() < 1e-4
+        assert obs.contact_N == pytest.approx(expected.contact_N) == pytest.approx(2.0)
 
 
 def test_step_response_swings_near_the_hand_estimate():

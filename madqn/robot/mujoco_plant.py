@@ -19,6 +19,7 @@ from dataclasses import fields
 import mujoco
 import numpy as np
 
+from madqn.kernels import libm
 from madqn.plant import Plant, PlantState
 from madqn.robot.chain import Chain, motor_pulls
 from madqn.robot.effects import ActuationDelay, Backlash, EffectsConfig, Tracker
@@ -31,7 +32,8 @@ class MujocoPlant(Plant):
 
     Takes the twin's parameter groups plus :class:`DynamicParams`; :meth:`from_params` the
     same values by flat name (``make_plant("mujoco", payload_g=30, string_mm=40, ...)``).
-    The scene is free space (the foam and the rod raise NotImplementedError).
+    The scene: free space or the force-controlled rod (the twin's default); the foam and
+    the position-held rod raise NotImplementedError.
     ``mjcf_xml`` is the generated model (save it and open it in MuJoCo's viewer).
     """
 
@@ -57,10 +59,11 @@ class MujocoPlant(Plant):
         robot, scene = robot or NylonParams(), scene or SceneParams()
         self.effects, solver = effects or EffectsConfig(), solver or SolverParams()
         self.dynamic = dynamic or DynamicParams()
-        if scene.scene != "free":
+        if scene.scene == "foam" or (scene.scene == "rod" and scene.rod_mode != "force"):
             raise NotImplementedError(
-                f"scene {scene.scene!r} on plant=mujoco: the foam's height-field contact and "
-                "the rod (force push and position-held) are not built yet; use scene=free")
+                f"scene {scene.scene!r} (rod_mode {scene.rod_mode!r}) on plant=mujoco: the "
+                "foam's height-field contact and the position-held rod are not built yet; "
+                "scene=free and the force-controlled rod (rod_mode=force) are")
         if scene.payload_from_s > 0 and scene.payload_g > 0:
             raise NotImplementedError("a payload hung during the run (payload_from_s > 0) "
                                       "on plant=mujoco; hang it from the start")
@@ -86,8 +89,9 @@ class MujocoPlant(Plant):
                                  robot.gap_mm, robot.disk_mm, robot.r_mm,
                                  robot.k_cable_N_per_mm, robot.pretension_N,
                                  stop_deg=robot.stop_deg, max_iter=solver.max_newton_iter)
-        self._weights = TwinPlant(robot, scene, EffectsConfig.off(), solver).scene.loads(
-            0.0, self.n_disks, robot.disk_g)[0]
+        # the twin's scene (payload, the rod's windows and ramps) and its loads at t = 0
+        self.scene = TwinPlant(robot, scene, EffectsConfig.off(), solver).scene
+        self._weights = self.scene.loads(0.0, self.n_disks, robot.disk_g)[0]
         whole = math.floor(self.effects.latency_periods(solver.dt_s))
         self.frac = self.effects.latency_periods(solver.dt_s) - whole
         self.delay = ActuationDelay(whole)  # the whole periods; the fraction switches below
@@ -99,6 +103,7 @@ class MujocoPlant(Plant):
     def _reset_model(self, rng: np.random.Generator) -> None:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        self._push_rod(0.0)
         self._rest_chain.reset()
         self._rest_chain.solve(motor_pulls(np.zeros(2)), self._weights)
         d.qpos[:self.n_disks] = self._rest_chain.theta
@@ -114,6 +119,13 @@ class MujocoPlant(Plant):
         self.backlash.reset(np.zeros(2))
         self.tracker.reset(rng)
         self._q_prev = np.zeros(2)
+
+    def _push_rod(self, t_s: float) -> np.ndarray:
+        """Apply the force-mode rod's push (3,) N at ``t_s`` on its disk; returns it."""
+        f_rod, d_rod, _ = self.scene.rod_at(t_s)
+        rod = f_rod * np.asarray(d_rod, dtype=float)
+        self.data.xfrc_applied[self.scene.rod_disk, :3] = rod
+        return rod
 
     def _update_friction(self) -> None:
         """Each cable's frictionloss from its tension now and the wrap angle (capstan)."""
@@ -136,6 +148,9 @@ class MujocoPlant(Plant):
     def _solve(self, q_mm: np.ndarray) -> PlantState:
         if self.effects.capstan_mu > 0 or self.dynamic.friction_N > 0:
             self._update_friction()
+        # the force-controlled rod pushes disk d's top face (its body's centre of mass, where
+        # the chain applies it) with the twin's ramped force at the period's end time
+        rod = self._push_rod(self.t_s)
         q_new = self.delay(q_mm)
         if self.frac > 0:  # the older command for the first fraction of the period
             first = int(round(self.frac * self.n_substeps))
@@ -150,8 +165,13 @@ class MujocoPlant(Plant):
         pts = self.backbone_mm()
         tip = pts[-1].copy()
         return PlantState(true_tip_mm=tip, measured_tip_mm=self.tracker.measure(tip, self.rng),
-                          contact_N=0.0, backbone_mm=pts, payload_g=self.payload_g,
-                          extra={"q_actuated_mm": q_act})
+                          contact_N=libm.norm3(rod), backbone_mm=pts,
+                          payload_g=self.payload_g,
+                          extra={"q_actuated_mm": q_act, "rod_force_N": rod})
+
+    def describe_scene(self) -> dict:
+        """JSON-able scene at the current time (as the twin's): gravity, payload, rod."""
+        return self.scene.describe(self.t_s, self.backbone_mm()[self.scene.rod_disk])
 
     def backbone_mm(self) -> np.ndarray:
         """Base and the top of each disk (n+1, 3), mm (the chain's points)."""
