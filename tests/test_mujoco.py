@@ -2,6 +2,9 @@
 (convergence at the prior's corners), the quasi-static limit of KMOC, the Plant interface.
 docs/models.md, "The dynamic twin"."""
 
+from dataclasses import fields
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -160,3 +163,22 @@ def test_step_response_swings_near_the_hand_estimate():
     assert r.overshoot > 0.0 and 0.0 < r.settling_s < 1.5
     assert abs(r.swing_hz / r.swing_hz_estimate - 1.0) < 0.2
     assert np.abs(r.tip_mm[-1] - r.final_mm).max() < 0.05  # it settles on the chain's statics
+
+
+def test_models_md_states_the_dynamic_defaults():
+    text = (Path(__file__).parents[1] / "docs" / "models.md").read_text()
+    section = text.split("\n## The dynamic twin", 1)[1].split("\n## ", 1)[0]
+    stated = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("| `") and len(cells) >= 2:
+            names = [n.strip(" `") for n in cells[0].split(",")]
+            for name, value in zip(names, cells[1].split(","), strict=False):
+                stated[name] = value.strip()
+    for f in fields(DynamicParams):
+        assert f.name in stated, f"docs/models.md's dynamic table lacks {f.name}"
+        value = stated[f.name]
+        if isinstance(f.default, bool) or isinstance(f.default, str):
+            assert value == str(f.default), f.name
+        else:
+            assert float(value) == f.default, f.name
