@@ -116,8 +116,14 @@ def test_plant_interface_guard_reset_and_registry():
     assert refused.refused and np.allclose(refused.q_mm, [0.3, -0.2])
     clamped = p.step([1e9, -1e9])
     assert clamped.clamped and np.allclose(clamped.q_mm, [7.0, -7.0])
+    run = [p.step([0.2, 0.1]).tip_mm for _ in range(5)]  # capstan friction builds up
     again = p.reset(seed=3)
     assert np.array_equal(again.tip_mm, first.tip_mm) and again.t_s == 0.0
+    p.step([0.3, -0.2])
+    p.step([np.nan, 0.0])
+    p.step([1e9, -1e9])
+    assert all(np.array_equal(p.step([0.2, 0.1]).tip_mm, tip) for tip in run)  # a reset
+    # forgets everything: the same seed and commands give the same bits
     assert np.allclose(p.home().q_mm, 0.0)
     model = mujoco.MjModel.from_xml_string(p.mjcf_xml)  # the viewer's file is a model
     assert model.nbody == 16 + 2 and model.ntendon == 4

@@ -103,6 +103,7 @@ class MujocoPlant(Plant):
     def _reset_model(self, rng: np.random.Generator) -> None:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        m.tendon_frictionloss[:4] = self.dynamic.friction_N  # the capstan part is per period
         self._push_rod(0.0)
         self._rest_chain.reset()
         self._rest_chain.solve(motor_pulls(np.zeros(2)), self._weights)
