@@ -12,7 +12,7 @@ import pytest
 from madqn.agents import KMOC
 from madqn.metrics import rms
 from madqn.plant import make_plant
-from madqn.robot.chain import motor_pulls
+from madqn.robot.chain import ROD_ROWS, motor_pulls
 from madqn.robot.mujoco_model import DynamicParams, cable_ctrl_m
 from madqn.robot.mujoco_plant import MujocoPlant
 from madqn.robot.mujoco_probe import step_response
@@ -144,10 +144,29 @@ def test_latency_switches_within_the_period():
     assert np.abs(tip - ref.reset(seed=0).true_tip_mm).max() > 0.1  # it did move
 
 
-def test_unbuilt_scenes_say_what_is_missing():
-    for scene, mode in (("foam", "force"), ("rod", "position")):
-        with pytest.raises(NotImplementedError, match="not built"):
-            make_plant("mujoco", scene=scene, rod_mode=mode)
+def test_unbuilt_foam_says_what_is_missing():
+    with pytest.raises(NotImplementedError, match="not built"):
+        make_plant("mujoco", scene="foam")
+
+
+def test_held_rod_settles_on_the_chain_statics_against_the_same_plane():
+    # the held rod's plane is where the dynamic disk was when the push reached 2 N; against
+    # that plane the settled robot is the chain's statics with the same flat-ended rod
+    rod = dict(scene="rod", rod_mode="position", rod_contacts_s=((0.2, 100.0),))
+    dyn = make_plant("mujoco", payload_g=30.0, **rod, **SETTLE)
+    twin = make_plant("twin", effects=False, payload_g=30.0, **rod)
+    dyn.reset(seed=0)
+    twin.reset(seed=0)
+    weights = twin.scene.loads(0.0, twin.n_disks, twin.disk_g)[0]
+    for q in ((3.0, 1.0), (-1.0, 2.0)):
+        dyn.step(np.asarray(q) - dyn.q_mm)
+        tip = settle(dyn)
+        arr = np.zeros((ROD_ROWS, 3))
+        arr[0, :2] = dyn.rod.k_N_per_mm, dyn.scene.rod_disk
+        arr[1], arr[2] = dyn.rod.normal, dyn.rod.plane
+        pts, _ = twin.chain.solve(motor_pulls(dyn.q_mm), weights, rod=arr)
+        assert np.abs(tip - pts[-1]).max() < 1e-4
+        assert dyn.last.contact_N > 0.3  # pressed against the rod
 
 
 def test_force_rod_settles_on_the_chain_statics():

@@ -95,10 +95,15 @@ def _vec(v) -> str:
 
 
 def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.0),
-               payload_g: float = 0.0) -> str:
+               payload_g: float = 0.0, rod_disk: int | None = None,
+               rod_k_N_per_mm: float = 0.0) -> str:
     """The MJCF (a string) of the robot with ``payload_g`` g at its tip.
 
     gravity_dir: unit direction of gravity in the base frame (the scene's ``gravity``).
+    rod_disk: the disk (1..n) a position-held rod presses, or None. The rod is the chain's
+    flat end, ``k_r max(n . (c - p), 0)`` along ``n``: an actuator on the disk's top-face
+    site, its length ``n . p`` measured from the world origin along the gear ``n`` (set per
+    contact window), its control ``n . c``, its force clamped to pushes (``>= 0``).
     """
     n, gap, disk, r = robot.n_disks, robot.gap_mm * MM, robot.disk_mm * MM, robot.r_mm * MM
     kj = robot.k_joint_Nmm_per_rad * MM  # N m/rad
@@ -125,6 +130,7 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
            f'<site size="{_f(0.25 * MM)}"/></default>',
            '  <worldbody>']
     out += [f'    <site name="c{i}_base" pos="{_vec(h)}"/>' for i, h in enumerate(holes)]
+    out.append('    <site name="origin" pos="0 0 0"/>')
     indent = "    "
     z_bottom, z_top = 0.5 * gap, 0.5 * gap + disk
     for j in range(n):
@@ -140,6 +146,8 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
         for face, z in (("lo", z_bottom), ("hi", z_top)):
             out += [f'{indent}<site name="c{i}_{j}{face}" pos="{_vec(h + (0, 0, z))}"/>'
                     for i, h in enumerate(holes)]
+        if rod_disk == j + 1:
+            out.append(f'{indent}<site name="rod_contact" pos="0 0 {_f(z_top)}"/>')
     out.append(f'{indent}<site name="tip" pos="0 0 {_f(z_top)}"/>')
     out += _payload(indent, z_top, payload_g, dyn, np.asarray(gravity_dir, dtype=float))
     for _ in range(n):
@@ -163,6 +171,12 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
                    f'biasprm="{_f(ks * th_s)} {_f(-ks)} {dv}" forcerange="{_f(-BIG_FORCE)} 0"/>')
         out.append(f'    <general name="stop{j}-" joint="j{j}" gainprm="0" biastype="affine" '
                    f'biasprm="{_f(-ks * th_s)} {_f(-ks)} {dv}" forcerange="0 {_f(BIG_FORCE)}"/>')
+    if rod_disk is not None:  # the rod's push >= 0, damped like the rest (tau k_r)
+        kr = rod_k_N_per_mm / MM
+        out.append('    <general name="rod" site="rod_contact" refsite="origin" '
+                   'gear="1 0 0 0 0 0" '
+                   f'gainprm="{_f(kr)}" biastype="affine" biasprm="0 {_f(-kr)} {_f(-tau_s * kr)}" '
+                   f'forcerange="0 {_f(BIG_FORCE)}"/>')
     out.append("  </actuator>")
     out.append("</mujoco>")
     return "\n".join(out) + "\n"

@@ -24,7 +24,11 @@ from madqn.plant import Plant, PlantState
 from madqn.robot.chain import Chain, motor_pulls
 from madqn.robot.effects import ActuationDelay, Backlash, EffectsConfig, Tracker
 from madqn.robot.mujoco_model import MM, DynamicParams, build_mjcf, cable_ctrl_m
+from madqn.robot.scene import RodObstacle
 from madqn.robot.twin import NylonParams, SceneParams, SolverParams, TwinPlant, twin_params
+
+# the held rod's control when no rod is deployed: its plane 1 m behind the base, no push
+ROD_AWAY_M = -1.0
 
 
 class MujocoPlant(Plant):
@@ -32,8 +36,8 @@ class MujocoPlant(Plant):
 
     Takes the twin's parameter groups plus :class:`DynamicParams`; :meth:`from_params` the
     same values by flat name (``make_plant("mujoco", payload_g=30, string_mm=40, ...)``).
-    The scene: free space or the force-controlled rod (the twin's default); the foam and
-    the position-held rod raise NotImplementedError.
+    The scene: free space or the rod (force-controlled, the default, or position-held);
+    the foam raises NotImplementedError.
     ``mjcf_xml`` is the generated model (save it and open it in MuJoCo's viewer).
     """
 
@@ -59,11 +63,10 @@ class MujocoPlant(Plant):
         robot, scene = robot or NylonParams(), scene or SceneParams()
         self.effects, solver = effects or EffectsConfig(), solver or SolverParams()
         self.dynamic = dynamic or DynamicParams()
-        if scene.scene == "foam" or (scene.scene == "rod" and scene.rod_mode != "force"):
+        if scene.scene == "foam":
             raise NotImplementedError(
-                f"scene {scene.scene!r} (rod_mode {scene.rod_mode!r}) on plant=mujoco: the "
-                "foam's height-field contact and the position-held rod are not built yet; "
-                "scene=free and the force-controlled rod (rod_mode=force) are")
+                "scene 'foam' on plant=mujoco: the foam's height-field contact is not built "
+                "yet; scene=free and the rod (force or position) are")
         if scene.payload_from_s > 0 and scene.payload_g > 0:
             raise NotImplementedError("a payload hung during the run (payload_from_s > 0) "
                                       "on plant=mujoco; hang it from the start")
@@ -71,7 +74,10 @@ class MujocoPlant(Plant):
                          per_motor=True)
         self.params, self.payload_g = robot, float(scene.payload_g)
         self.n_disks = int(robot.n_disks)
-        self.mjcf_xml = build_mjcf(robot, self.dynamic, scene.gravity, self.payload_g)
+        held = scene.scene == "rod" and scene.rod_mode == "position"
+        self.mjcf_xml = build_mjcf(robot, self.dynamic, scene.gravity, self.payload_g,
+                                   rod_disk=robot.n_disks // 2 if held else None,
+                                   rod_k_N_per_mm=scene.rod_k_N_per_mm)
         self.model = mujoco.MjModel.from_xml_string(self.mjcf_xml)
         self.data = mujoco.MjData(self.model)
         n_sub = solver.dt_s / self.dynamic.timestep_s
@@ -92,6 +98,10 @@ class MujocoPlant(Plant):
         # the twin's scene (payload, the rod's windows and ramps) and its loads at t = 0
         self.scene = TwinPlant(robot, scene, EffectsConfig.off(), solver).scene
         self._weights = self.scene.loads(0.0, self.n_disks, robot.disk_g)[0]
+        # the position-held rod: the twin's plane logic (RodObstacle), once a period
+        self.rod = RodObstacle(self.scene, scene.rod_k_N_per_mm) if held else None
+        self._rod_act = self.model.nu - 1 if held else -1
+        self._backbone = np.zeros((self.n_disks + 1, 3))
         whole = math.floor(self.effects.latency_periods(solver.dt_s))
         self.frac = self.effects.latency_periods(solver.dt_s) - whole
         self.delay = ActuationDelay(whole)  # the whole periods; the fraction switches below
@@ -115,18 +125,33 @@ class MujocoPlant(Plant):
             mujoco.mju_negQuat(quat, d.xquat[m.jnt_bodyid[self._hook]])
             adr = m.jnt_qposadr[self._hook]
             d.qpos[adr:adr + 4] = quat
+        if self.rod is not None:
+            self.rod.reset()
+            d.ctrl[self._rod_act] = ROD_AWAY_M
         mujoco.mj_forward(m, d)
+        self._backbone = self.backbone_mm()
         self.delay.reset(np.zeros(2))
         self.backlash.reset(np.zeros(2))
         self.tracker.reset(rng)
         self._q_prev = np.zeros(2)
 
     def _push_rod(self, t_s: float) -> np.ndarray:
-        """Apply the force-mode rod's push (3,) N at ``t_s`` on its disk; returns it."""
-        f_rod, d_rod, _ = self.scene.rod_at(t_s)
-        rod = f_rod * np.asarray(d_rod, dtype=float)
-        self.data.xfrc_applied[self.scene.rod_disk, :3] = rod
-        return rod
+        """Set this period's rod at ``t_s``: the force-mode push (3,) N on its disk, which
+        is returned, or the held rod's push (its advance) or plane (held, receding)."""
+        d = self.scene.rod_disk
+        if self.rod is None:
+            f_rod, d_rod, _ = self.scene.rod_at(t_s)
+            rod = f_rod * np.asarray(d_rod, dtype=float)
+            self.data.xfrc_applied[d, :3] = rod
+            return rod
+        push, arr = self.rod.prepare(t_s, self._backbone[d])
+        self.data.xfrc_applied[d, :3] = push
+        if arr is None:
+            self.data.ctrl[self._rod_act] = ROD_AWAY_M
+        else:  # the plane through c with normal n: control n . c, gear n (world frame)
+            self.model.actuator_gear[self._rod_act, :3] = arr[1]
+            self.data.ctrl[self._rod_act] = float(arr[1] @ arr[2]) * MM
+        return push
 
     def _update_friction(self) -> None:
         """Each cable's frictionloss from its tension now and the wrap angle (capstan)."""
@@ -164,6 +189,9 @@ class MujocoPlant(Plant):
             raise RuntimeError(f"MuJoCo diverged at t = {self.t_s:.3f} s (timestep "
                                f"{self.dynamic.timestep_s} s); choose a smaller one")
         pts = self.backbone_mm()
+        self._backbone = pts
+        if self.rod is not None:  # the contact force on the final disk position (the twin's)
+            rod = self.rod.settle(pts[self.scene.rod_disk])
         tip = pts[-1].copy()
         return PlantState(true_tip_mm=tip, measured_tip_mm=self.tracker.measure(tip, self.rng),
                           contact_N=libm.norm3(rod), backbone_mm=pts,
@@ -172,7 +200,9 @@ class MujocoPlant(Plant):
 
     def describe_scene(self) -> dict:
         """JSON-able scene at the current time (as the twin's): gravity, payload, rod."""
-        return self.scene.describe(self.t_s, self.backbone_mm()[self.scene.rod_disk])
+        disk = self.backbone_mm()[self.scene.rod_disk]
+        state = None if self.rod is None else self.rod.state(disk)
+        return self.scene.describe(self.t_s, disk, rod_state=state)
 
     def backbone_mm(self) -> np.ndarray:
         """Base and the top of each disk (n+1, 3), mm (the chain's points)."""
