@@ -144,9 +144,18 @@ def test_latency_switches_within_the_period():
     assert np.abs(tip - ref.reset(seed=0).true_tip_mm).max() > 0.1  # it did move
 
 
-def test_unbuilt_foam_says_what_is_missing():
-    with pytest.raises(NotImplementedError, match="not built"):
-        make_plant("mujoco", scene="foam")
+def test_foam_settles_on_the_chain_statics():
+    dyn = make_plant("mujoco", scene="foam", **SETTLE)
+    twin = make_plant("twin", effects=False, scene="foam")
+    assert np.abs(dyn.reset(seed=0).true_tip_mm - twin.reset(seed=0).true_tip_mm).max() < 1e-9
+    for q in ((0.0, 3.0), (-2.0, 6.0)):  # pressing the foam 0.35 N and 0.98 N
+        dyn.reset(seed=0)
+        twin.reset(seed=0)
+        dyn.step(q)
+        tip, expected = settle(dyn), twin.step(q)
+        assert np.abs(tip - expected.true_tip_mm).max() < 1e-4
+        assert dyn.last.contact_N == pytest.approx(expected.contact_N, abs=1e-6)
+        assert expected.contact_N > 0.3
 
 
 def test_held_rod_settles_on_the_chain_statics_against_the_same_plane():

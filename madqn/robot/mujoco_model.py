@@ -96,7 +96,7 @@ def _vec(v) -> str:
 
 def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.0),
                payload_g: float = 0.0, rod_disk: int | None = None,
-               rod_k_N_per_mm: float = 0.0) -> str:
+               rod_k_N_per_mm: float = 0.0, foam: bool = False) -> str:
     """The MJCF (a string) of the robot with ``payload_g`` g at its tip.
 
     gravity_dir: unit direction of gravity in the base frame (the scene's ``gravity``).
@@ -104,6 +104,8 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
     flat end, ``k_r max(n . (c - p), 0)`` along ``n``: an actuator on the disk's top-face
     site, its length ``n . p`` measured from the world origin along the gear ``n`` (set per
     contact window), its control ``n . c``, its force clamped to pushes (``>= 0``).
+    foam: one push-only actuator per disk top face (``foam1..n``, site ``top1..n``) whose
+    direction, gain and bias the plant sets each period (the foam's linearised penalty).
     """
     n, gap, disk, r = robot.n_disks, robot.gap_mm * MM, robot.disk_mm * MM, robot.r_mm * MM
     kj = robot.k_joint_Nmm_per_rad * MM  # N m/rad
@@ -146,6 +148,8 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
         for face, z in (("lo", z_bottom), ("hi", z_top)):
             out += [f'{indent}<site name="c{i}_{j}{face}" pos="{_vec(h + (0, 0, z))}"/>'
                     for i, h in enumerate(holes)]
+        if foam:
+            out.append(f'{indent}<site name="top{j + 1}" pos="0 0 {_f(z_top)}"/>')
         if rod_disk == j + 1:
             out.append(f'{indent}<site name="rod_contact" pos="0 0 {_f(z_top)}"/>')
     out.append(f'{indent}<site name="tip" pos="0 0 {_f(z_top)}"/>')
@@ -171,6 +175,10 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
                    f'biasprm="{_f(ks * th_s)} {_f(-ks)} {dv}" forcerange="{_f(-BIG_FORCE)} 0"/>')
         out.append(f'    <general name="stop{j}-" joint="j{j}" gainprm="0" biastype="affine" '
                    f'biasprm="{_f(-ks * th_s)} {_f(-ks)} {dv}" forcerange="0 {_f(BIG_FORCE)}"/>')
+    for j in range(n if foam else 0):  # the foam's pushes (set per period by the plant)
+        out.append(f'    <general name="foam{j + 1}" site="top{j + 1}" refsite="origin" '
+                   f'gear="0 -1 0 0 0 0" gainprm="1" biastype="affine" biasprm="0 0 0" '
+                   f'forcerange="0 {_f(BIG_FORCE)}"/>')
     if rod_disk is not None:  # the rod's push >= 0, damped like the rest (tau k_r)
         kr = rod_k_N_per_mm / MM
         out.append('    <general name="rod" site="rod_contact" refsite="origin" '

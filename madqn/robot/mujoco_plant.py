@@ -21,7 +21,7 @@ import numpy as np
 
 from madqn.kernels import libm
 from madqn.plant import Plant, PlantState
-from madqn.robot.chain import Chain, motor_pulls
+from madqn.robot.chain import Chain, _foam_pen, motor_pulls
 from madqn.robot.effects import ActuationDelay, Backlash, EffectsConfig, Tracker
 from madqn.robot.mujoco_model import MM, DynamicParams, build_mjcf, cable_ctrl_m
 from madqn.robot.scene import RodObstacle
@@ -36,8 +36,8 @@ class MujocoPlant(Plant):
 
     Takes the twin's parameter groups plus :class:`DynamicParams`; :meth:`from_params` the
     same values by flat name (``make_plant("mujoco", payload_g=30, string_mm=40, ...)``).
-    The scene: free space or the rod (force-controlled, the default, or position-held);
-    the foam raises NotImplementedError.
+    The scene: free space, the foam, or the rod (force-controlled, the default, or
+    position-held), each as the twin defines it.
     ``mjcf_xml`` is the generated model (save it and open it in MuJoCo's viewer).
     """
 
@@ -63,10 +63,6 @@ class MujocoPlant(Plant):
         robot, scene = robot or NylonParams(), scene or SceneParams()
         self.effects, solver = effects or EffectsConfig(), solver or SolverParams()
         self.dynamic = dynamic or DynamicParams()
-        if scene.scene == "foam":
-            raise NotImplementedError(
-                "scene 'foam' on plant=mujoco: the foam's height-field contact is not built "
-                "yet; scene=free and the rod (force or position) are")
         if scene.payload_from_s > 0 and scene.payload_g > 0:
             raise NotImplementedError("a payload hung during the run (payload_from_s > 0) "
                                       "on plant=mujoco; hang it from the start")
@@ -77,7 +73,8 @@ class MujocoPlant(Plant):
         held = scene.scene == "rod" and scene.rod_mode == "position"
         self.mjcf_xml = build_mjcf(robot, self.dynamic, scene.gravity, self.payload_g,
                                    rod_disk=robot.n_disks // 2 if held else None,
-                                   rod_k_N_per_mm=scene.rod_k_N_per_mm)
+                                   rod_k_N_per_mm=scene.rod_k_N_per_mm,
+                                   foam=scene.scene == "foam")
         self.model = mujoco.MjModel.from_xml_string(self.mjcf_xml)
         self.data = mujoco.MjData(self.model)
         n_sub = solver.dt_s / self.dynamic.timestep_s
@@ -102,6 +99,9 @@ class MujocoPlant(Plant):
         self.rod = RodObstacle(self.scene, scene.rod_k_N_per_mm) if held else None
         self._rod_act = self.model.nu - 1 if held else -1
         self._backbone = np.zeros((self.n_disks + 1, 3))
+        self._foam = self.scene.foam_array()  # packed (FOAM_ROWS, 3) or None
+        self._foam_act0 = 4 + 2 * self.n_disks  # after the cables and the stops
+        self._tau_s = self.dynamic.damping_Nmm_s_per_rad / robot.k_joint_Nmm_per_rad
         whole = math.floor(self.effects.latency_periods(solver.dt_s))
         self.frac = self.effects.latency_periods(solver.dt_s) - whole
         self.delay = ActuationDelay(whole)  # the whole periods; the fraction switches below
@@ -116,7 +116,7 @@ class MujocoPlant(Plant):
         m.tendon_frictionloss[:4] = self.dynamic.friction_N  # the capstan part is per period
         self._push_rod(0.0)
         self._rest_chain.reset()
-        self._rest_chain.solve(motor_pulls(np.zeros(2)), self._weights)
+        self._rest_chain.solve(motor_pulls(np.zeros(2)), self._weights, self._foam)
         d.qpos[:self.n_disks] = self._rest_chain.theta
         d.ctrl[:4] = cable_ctrl_m(self.params, motor_pulls(np.zeros(2)))
         mujoco.mj_kinematics(m, d)
@@ -128,8 +128,10 @@ class MujocoPlant(Plant):
         if self.rod is not None:
             self.rod.reset()
             d.ctrl[self._rod_act] = ROD_AWAY_M
-        mujoco.mj_forward(m, d)
+        mujoco.mj_kinematics(m, d)
         self._backbone = self.backbone_mm()
+        self._set_foam(self._backbone)
+        mujoco.mj_forward(m, d)
         self.delay.reset(np.zeros(2))
         self.backlash.reset(np.zeros(2))
         self.tracker.reset(rng)
@@ -152,6 +154,36 @@ class MujocoPlant(Plant):
             self.model.actuator_gear[self._rod_act, :3] = arr[1]
             self.data.ctrl[self._rod_act] = float(arr[1] @ arr[2]) * MM
         return push
+
+    def _set_foam(self, pts_mm: np.ndarray) -> None:
+        """Linearise each disk's foam penalty ``1/2 k_f max(pen, 0)^2`` about its point
+        now (``pts_mm`` (n+1, 3)): a push along ``-grad pen`` of ``k_f |grad| pen`` that
+        grows as ``k_f |grad|^2`` per mm along it, clamped at 0, for the next period. A
+        settled robot is at the exact penalty's equilibrium (the chain's)."""
+        if self._foam is None:
+            return
+        kf = self._foam[4, 2]
+        for k in range(1, self.n_disks + 1):
+            pen, grad, _ = _foam_pen(pts_mm[k], self._foam)
+            norm = libm.norm3(grad)
+            push = -grad / norm
+            a = self._foam_act0 + k - 1
+            stiff = kf * norm * norm  # N/mm along the push
+            self.model.actuator_gear[a, :3] = push
+            self.data.ctrl[a] = kf * norm * pen + stiff * float(push @ pts_mm[k])
+            self.model.actuator_biasprm[a, 1] = -stiff / MM
+            self.model.actuator_biasprm[a, 2] = -self._tau_s * stiff / MM
+
+    def _foam_force(self, pts_mm: np.ndarray) -> np.ndarray:
+        """The foam's force (3,) N on the chain at the points ``pts_mm`` (the chain's)."""
+        total = np.zeros(3)
+        if self._foam is None:
+            return total
+        for k in range(1, self.n_disks + 1):
+            pen, grad, _ = _foam_pen(pts_mm[k], self._foam)
+            if pen > 0.0:
+                total -= self._foam[4, 2] * pen * grad
+        return total
 
     def _update_friction(self) -> None:
         """Each cable's frictionloss from its tension now and the wrap angle (capstan)."""
@@ -177,6 +209,7 @@ class MujocoPlant(Plant):
         # the force-controlled rod pushes disk d's top face (its body's centre of mass, where
         # the chain applies it) with the twin's ramped force at the period's end time
         rod = self._push_rod(self.t_s)
+        self._set_foam(self._backbone)
         q_new = self.delay(q_mm)
         if self.frac > 0:  # the older command for the first fraction of the period
             first = int(round(self.frac * self.n_substeps))
@@ -193,10 +226,12 @@ class MujocoPlant(Plant):
         if self.rod is not None:  # the contact force on the final disk position (the twin's)
             rod = self.rod.settle(pts[self.scene.rod_disk])
         tip = pts[-1].copy()
+        foam = self._foam_force(pts)
         return PlantState(true_tip_mm=tip, measured_tip_mm=self.tracker.measure(tip, self.rng),
-                          contact_N=libm.norm3(rod), backbone_mm=pts,
+                          contact_N=libm.norm3(foam) + libm.norm3(rod), backbone_mm=pts,
                           payload_g=self.payload_g,
-                          extra={"q_actuated_mm": q_act, "rod_force_N": rod})
+                          extra={"q_actuated_mm": q_act, "rod_force_N": rod,
+                                 "foam_force_N": foam})
 
     def describe_scene(self) -> dict:
         """JSON-able scene at the current time (as the twin's): gravity, payload, rod."""
