@@ -20,12 +20,12 @@ from madqn.run import run_trajectory
 from madqn.task import circle
 
 # twelve pulls (pitch, yaw) mm up to the 7 mm travel: each axis alone both ways, diagonals,
-# and uneven mixes; each from the straight robot (where the stops engage on part of an axis
-# the chain can have two equilibria; from the straight robot both engines take the same)
+# and uneven mixes, the stops engaged at the full pulls; each from the straight robot
 PULLS_MM = [(2.0, 0.0), (7.0, 0.0), (-7.0, 0.0), (0.0, 4.0), (0.0, 7.0), (0.0, -7.0),
             (3.5, 3.5), (7.0, 7.0), (-7.0, 7.0), (5.0, -2.0), (-2.5, -6.0), (1.0, 6.5)]
-# a heavy damping settles the statics fast; damping does not move the equilibrium
-SETTLE = dict(effects=False, payload_rigid=True, damping_Nmm_s_per_rad=3.0)
+# a heavy damping settles the statics fast; damping and the step (stable there) do not move
+# the equilibrium
+SETTLE = dict(effects=False, payload_rigid=True, damping_Nmm_s_per_rad=3.0, timestep_s=5e-4)
 LIGHT_STIFF = dict(disk_g=0.035, k_cable_N_per_mm=60.0)  # the prior's corner
 
 
@@ -63,14 +63,14 @@ def test_rest_pose_is_the_chain_rest_pose_hung_or_rigid():
 
 
 def _circle_tips(timestep_s: float, **params) -> np.ndarray:
-    """Tip (T, 3) mm each period on a cable-space circle after a ramp, effects off."""
+    """Tip (T, 3) mm each period on a cable-space circle (centre (0, 4) mm, radius 2 mm,
+    0.2 mm a period at most) that reaches the stops, effects off."""
     plant = make_plant("mujoco", effects=False, timestep_s=timestep_s, **params)
     plant.reset(seed=0)
-    centre, radius, n = np.array([1.5, 1.5]), 1.0, 80
-    ramp = np.linspace(0.0, 1.0, 11)[1:, None] * (centre + [radius, 0.0])
-    ang = 2 * np.pi * np.arange(n) / n
-    path = np.vstack([ramp, centre + radius * np.stack([np.cos(ang), np.sin(ang)], 1)])
-    return np.array([plant.step(q - plant.q_mm).true_tip_mm for q in path])
+    k = np.arange(64)
+    path = np.stack([2.0 * np.cos(k / 20.0), 4.0 + 2.0 * np.sin(k / 20.0)], 1)
+    return np.array([plant.step(np.clip(q - plant.q_mm, -0.2, 0.2)).true_tip_mm
+                     for q in path])
 
 
 @pytest.mark.parametrize("payload", [dict(), dict(payload_g=30.0),
@@ -84,9 +84,9 @@ def test_halving_the_step_moves_the_tip_under_10_um_at_the_corner(payload):
 
 def _kmoc_rms(plant_name: str, seeds, **params) -> np.ndarray:
     """KMOC's RMS (mm) per seed over a slow path's track phase."""
-    # a sixteenth of a 240 s circle (15 s of track): slow enough for the quasi-static
+    # a twenty-fourth of a 240 s circle (10 s of track): slow enough for the quasi-static
     # limit, short enough for the test
-    path = circle(center_mm=(8.0, 8.0), radius_mm=5.0, period_s=240.0, loops=0.0625)
+    path = circle(center_mm=(8.0, 8.0), radius_mm=5.0, period_s=240.0, loops=1 / 24)
     plants = [make_plant(plant_name, **params) for _ in seeds]
     res = run_trajectory(plants, KMOC(n_seeds=len(seeds)), path, lead_in_steps=100,
                          progress=False, seeds=list(seeds))

@@ -52,7 +52,7 @@ class DynamicParams:
     payload_rigid: bool = False  # True: the payload fixed rigidly at the tip
     disk_diameter_mm: float = 8.0  # outer disk diameter (the 8 mm robot, paper II-A), mm
     armature_kg_m2: float = 0.0  # added joint inertia (numerics only; 0: none)
-    timestep_s: float = 5e-4  # MuJoCo step, s (chosen by the convergence test)
+    timestep_s: float = 2.5e-4  # MuJoCo step, s (chosen by the convergence test)
     integrator: str = "implicitfast"  # MuJoCo integrator
 
     def __post_init__(self) -> None:
