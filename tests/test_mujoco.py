@@ -2,6 +2,9 @@
 (convergence at the prior's corners), the quasi-static limit of KMOC, the Plant interface.
 docs/models.md, "The dynamic twin"."""
 
+from dataclasses import fields
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -9,7 +12,7 @@ import pytest
 from madqn.agents import KMOC
 from madqn.metrics import rms
 from madqn.plant import make_plant
-from madqn.robot.chain import motor_pulls
+from madqn.robot.chain import ROD_ROWS, motor_pulls
 from madqn.robot.mujoco_model import DynamicParams, cable_ctrl_m
 from madqn.robot.mujoco_plant import MujocoPlant
 from madqn.robot.mujoco_probe import step_response
@@ -17,12 +20,12 @@ from madqn.run import run_trajectory
 from madqn.task import circle
 
 # twelve pulls (pitch, yaw) mm up to the 7 mm travel: each axis alone both ways, diagonals,
-# and uneven mixes; each from the straight robot (where the stops engage on part of an axis
-# the chain can have two equilibria; from the straight robot both engines take the same)
+# and uneven mixes, the stops engaged at the full pulls; each from the straight robot
 PULLS_MM = [(2.0, 0.0), (7.0, 0.0), (-7.0, 0.0), (0.0, 4.0), (0.0, 7.0), (0.0, -7.0),
             (3.5, 3.5), (7.0, 7.0), (-7.0, 7.0), (5.0, -2.0), (-2.5, -6.0), (1.0, 6.5)]
-# a heavy damping settles the statics fast; damping does not move the equilibrium
-SETTLE = dict(effects=False, payload_rigid=True, damping_Nmm_s_per_rad=3.0)
+# a heavy damping settles the statics fast; damping and the step (stable there) do not move
+# the equilibrium
+SETTLE = dict(effects=False, payload_rigid=True, damping_Nmm_s_per_rad=3.0, timestep_s=5e-4)
 LIGHT_STIFF = dict(disk_g=0.035, k_cable_N_per_mm=60.0)  # the prior's corner
 
 
@@ -47,7 +50,7 @@ def test_settled_robot_is_the_chain_statics(payload_g):
         tip = settle(dyn)
         worst = max(worst, float(np.abs(tip - twin.step(q).true_tip_mm).max()))
     assert worst < 0.1, f"max tip difference {worst:.3g} mm at {payload_g} g"
-    assert worst < 1e-3  # what it is: the residual motion of the settling
+    assert worst < 1e-4  # what it is (3e-6 mm): the residual motion of the settling
 
 
 def test_rest_pose_is_the_chain_rest_pose_hung_or_rigid():
@@ -60,14 +63,14 @@ def test_rest_pose_is_the_chain_rest_pose_hung_or_rigid():
 
 
 def _circle_tips(timestep_s: float, **params) -> np.ndarray:
-    """Tip (T, 3) mm each period on a cable-space circle after a ramp, effects off."""
+    """Tip (T, 3) mm each period on a cable-space circle (centre (0, 4) mm, radius 2 mm,
+    0.2 mm a period at most) that reaches the stops, effects off."""
     plant = make_plant("mujoco", effects=False, timestep_s=timestep_s, **params)
     plant.reset(seed=0)
-    centre, radius, n = np.array([1.5, 1.5]), 1.0, 80
-    ramp = np.linspace(0.0, 1.0, 11)[1:, None] * (centre + [radius, 0.0])
-    ang = 2 * np.pi * np.arange(n) / n
-    path = np.vstack([ramp, centre + radius * np.stack([np.cos(ang), np.sin(ang)], 1)])
-    return np.array([plant.step(q - plant.q_mm).true_tip_mm for q in path])
+    k = np.arange(64)
+    path = np.stack([2.0 * np.cos(k / 20.0), 4.0 + 2.0 * np.sin(k / 20.0)], 1)
+    return np.array([plant.step(np.clip(q - plant.q_mm, -0.2, 0.2)).true_tip_mm
+                     for q in path])
 
 
 @pytest.mark.parametrize("payload", [dict(), dict(payload_g=30.0),
@@ -81,9 +84,9 @@ def test_halving_the_step_moves_the_tip_under_10_um_at_the_corner(payload):
 
 def _kmoc_rms(plant_name: str, seeds, **params) -> np.ndarray:
     """KMOC's RMS (mm) per seed over a slow path's track phase."""
-    # a sixteenth of a 240 s circle (15 s of track): slow enough for the quasi-static
+    # a twenty-fourth of a 240 s circle (10 s of track): slow enough for the quasi-static
     # limit, short enough for the test
-    path = circle(center_mm=(8.0, 8.0), radius_mm=5.0, period_s=240.0, loops=0.0625)
+    path = circle(center_mm=(8.0, 8.0), radius_mm=5.0, period_s=240.0, loops=1 / 24)
     plants = [make_plant(plant_name, **params) for _ in seeds]
     res = run_trajectory(plants, KMOC(n_seeds=len(seeds)), path, lead_in_steps=100,
                          progress=False, seeds=list(seeds))
@@ -113,8 +116,14 @@ def test_plant_interface_guard_reset_and_registry():
     assert refused.refused and np.allclose(refused.q_mm, [0.3, -0.2])
     clamped = p.step([1e9, -1e9])
     assert clamped.clamped and np.allclose(clamped.q_mm, [7.0, -7.0])
+    run = [p.step([0.2, 0.1]).tip_mm for _ in range(5)]  # capstan friction builds up
     again = p.reset(seed=3)
     assert np.array_equal(again.tip_mm, first.tip_mm) and again.t_s == 0.0
+    p.step([0.3, -0.2])
+    p.step([np.nan, 0.0])
+    p.step([1e9, -1e9])
+    assert all(np.array_equal(p.step([0.2, 0.1]).tip_mm, tip) for tip in run)  # a reset
+    # forgets everything: the same seed and commands give the same bits
     assert np.allclose(p.home().q_mm, 0.0)
     model = mujoco.MjModel.from_xml_string(p.mjcf_xml)  # the viewer's file is a model
     assert model.nbody == 16 + 2 and model.ntendon == 4
@@ -135,10 +144,51 @@ def test_latency_switches_within_the_period():
     assert np.abs(tip - ref.reset(seed=0).true_tip_mm).max() > 0.1  # it did move
 
 
-def test_unbuilt_scenes_say_what_is_missing():
-    for scene in ("foam", "rod"):
-        with pytest.raises(NotImplementedError, match="not built"):
-            make_plant("mujoco", scene=scene)
+def test_foam_settles_on_the_chain_statics():
+    dyn = make_plant("mujoco", scene="foam", **SETTLE)
+    twin = make_plant("twin", effects=False, scene="foam")
+    assert np.abs(dyn.reset(seed=0).true_tip_mm - twin.reset(seed=0).true_tip_mm).max() < 1e-9
+    for q in ((0.0, 3.0), (-2.0, 6.0)):  # pressing the foam 0.35 N and 0.98 N
+        dyn.reset(seed=0)
+        twin.reset(seed=0)
+        dyn.step(q)
+        tip, expected = settle(dyn), twin.step(q)
+        assert np.abs(tip - expected.true_tip_mm).max() < 1e-4
+        assert dyn.last.contact_N == pytest.approx(expected.contact_N, abs=1e-6)
+        assert expected.contact_N > 0.3
+
+
+def test_held_rod_settles_on_the_chain_statics_against_the_same_plane():
+    # the held rod's plane is where the dynamic disk was when the push reached 2 N; against
+    # that plane the settled robot is the chain's statics with the same flat-ended rod
+    rod = dict(scene="rod", rod_mode="position", rod_contacts_s=((0.2, 100.0),))
+    dyn = make_plant("mujoco", payload_g=30.0, **rod, **SETTLE)
+    twin = make_plant("twin", effects=False, payload_g=30.0, **rod)
+    dyn.reset(seed=0)
+    twin.reset(seed=0)
+    weights = twin.scene.loads(0.0, twin.n_disks, twin.disk_g)[0]
+    for q in ((3.0, 1.0), (-1.0, 2.0)):
+        dyn.step(np.asarray(q) - dyn.q_mm)
+        tip = settle(dyn)
+        arr = np.zeros((ROD_ROWS, 3))
+        arr[0, :2] = dyn.rod.k_N_per_mm, dyn.scene.rod_disk
+        arr[1], arr[2] = dyn.rod.normal, dyn.rod.plane
+        pts, _ = twin.chain.solve(motor_pulls(dyn.q_mm), weights, rod=arr)
+        assert np.abs(tip - pts[-1]).max() < 1e-4
+        assert dyn.last.contact_N > 0.3  # pressed against the rod
+
+
+def test_force_rod_settles_on_the_chain_statics():
+    rod = dict(scene="rod", rod_mode="force", rod_contacts_s=((0.0, 1e9),), rod_ramp_s=0.0)
+    dyn = make_plant("mujoco", payload_g=10.0, **rod, **SETTLE)
+    twin = make_plant("twin", effects=False, payload_g=10.0, **rod)
+    for q in ((3.0, 1.0), (-2.0, -4.0)):
+        dyn.reset(seed=0)
+        twin.reset(seed=0)
+        obs = dyn.step(q)
+        expected = twin.step(q)
+        assert np.abs(settle(dyn) - expected.true_tip_mm).max() < 1e-4
+        assert obs.contact_N == pytest.approx(expected.contact_N) == pytest.approx(2.0)
 
 
 def test_step_response_swings_near_the_hand_estimate():
@@ -147,3 +197,22 @@ def test_step_response_swings_near_the_hand_estimate():
     assert r.overshoot > 0.0 and 0.0 < r.settling_s < 1.5
     assert abs(r.swing_hz / r.swing_hz_estimate - 1.0) < 0.2
     assert np.abs(r.tip_mm[-1] - r.final_mm).max() < 0.05  # it settles on the chain's statics
+
+
+def test_models_md_states_the_dynamic_defaults():
+    text = (Path(__file__).parents[1] / "docs" / "models.md").read_text()
+    section = text.split("\n## The dynamic twin", 1)[1].split("\n## ", 1)[0]
+    stated = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("| `") and len(cells) >= 2:
+            names = [n.strip(" `") for n in cells[0].split(",")]
+            for name, value in zip(names, cells[1].split(","), strict=False):
+                stated[name] = value.strip()
+    for f in fields(DynamicParams):
+        assert f.name in stated, f"docs/models.md's dynamic table lacks {f.name}"
+        value = stated[f.name]
+        if isinstance(f.default, bool) or isinstance(f.default, str):
+            assert value == str(f.default), f.name
+        else:
+            assert float(value) == f.default, f.name
