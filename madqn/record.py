@@ -37,7 +37,7 @@ from mcap.writer import CompressionType, Writer
 from madqn import foxglove_json as fx
 from madqn.plant import Observation
 
-SOURCES = ("cc", "twin", "nitinol", "remote")
+SOURCES = ("cc", "twin", "mujoco", "nitinol", "remote")
 STEP_FIELDS: dict[str, str] = {
     "seed": "integer", "episode": "integer", "step": "integer", "t_s": "number",
     "phase": "string",

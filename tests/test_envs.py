@@ -197,3 +197,13 @@ def test_twin_plant_with_loads(scene):
 def test_nitinol_plant_with_payload():
     env = continuum_tracking_v0.parallel_env(plant="nitinol", payload_g=10.0)
     parallel_api_test(env, num_cycles=50)
+
+
+def test_mujoco_plant_passes_both_checkers_with_the_hung_payload():
+    env = gymnasium.make(ENV_ID, plant="mujoco", payload_g=30.0, max_steps=20).unwrapped
+    _strict_check_env(env)
+    _, info = env.reset(seed=0)
+    *_, info = env.step(6)
+    assert INFO_KEYS <= set(info) and np.isfinite(info["tip_mm"]).all()
+    parallel_api_test(continuum_tracking_v0.parallel_env(plant="mujoco", max_steps=20),
+                      num_cycles=30)

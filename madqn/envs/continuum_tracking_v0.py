@@ -44,7 +44,7 @@ from madqn.task import (
 )
 from madqn.validate import check_number, check_path_mm, check_point_mm, model_reach_mm
 
-ENV_PLANTS = ("cc", "twin", "nitinol")
+ENV_PLANTS = ("cc", "twin", "mujoco", "nitinol")
 SCENES = ("free", "foam", "rod")
 AGENTS = ("pitch", "yaw")
 DEFAULT_TARGET_MM = (10.0, -10.0)  # sim_train target (paper, Section III-A)

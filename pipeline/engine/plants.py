@@ -19,8 +19,11 @@ EFFECT_KEYS = ("delay_steps", "latency_ms", "backlash_mm", "capstan_mu", "noise_
 
 
 def plant_source(cfg: DictConfig, model: str | None = None) -> str:
-    kind = cfg.plant.kind
-    return "remote" if kind == "remote" else ("cc" if kind == "cc" else model or cfg.robot.model)
+    """What a stage's MCAP names as its data source (madqn.record.SOURCES)."""
+    kind, model = cfg.plant.kind, model or cfg.robot.model
+    if kind in ("remote", "cc"):
+        return kind
+    return "mujoco" if kind == "mujoco" and model == "twin" else model
 
 
 def make_plants(cfg: DictConfig, n: int, model: str | None = None, params: dict | None = None,
