@@ -31,7 +31,7 @@ Levels = Mapping[tuple[str, str], float]
 
 
 # KMOC's readings beside the closed loop (docs/readings.md item 16): RMS factors on it
-KMOC_OTHERS = (("kmoc_2d", 1.2), ("kmoc_ff", 1.5), ("kmoc_open", 2.0))
+KMOC_OTHERS = (("kmoc_2d", 1.2), ("kmoc_open", 2.0))
 
 def _path(shape: str, n: int) -> np.ndarray:
     """A target path ``(n, 2)`` in mm."""

@@ -67,7 +67,6 @@ LOOKS: dict[str, Look] = {
     "dqn": Look(GREEN, (0, (5, 1.2, 1.2, 1.2)), "^", "single DQN"),
     "kmoc": Look(PURPLE, (0, (1.5, 0.8)), "D", "KMOC, closed loop"),
     "kmoc_2d": Look(PURPLE, (0, (3, 1, 1, 1)), "P", "KMOC, 2-D loop"),
-    "kmoc_ff": Look(SKY, (0, (1, 1)), "X", "KMOC, feed-forward"),
     "kmoc_open": Look(ORANGE, (0, (6, 1.5, 1.5, 1.5, 1.5, 1.5)), "v", "KMOC, open loop"),
     "target": Look(INK, (0, (3, 2)), "", "target"),
 }

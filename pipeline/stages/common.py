@@ -39,15 +39,16 @@ def make_controller(agent: DictConfig, n_seeds: int, seeds: list[int],
     return build(kind, n_seeds=n_seeds, seed=seeds, **params)
 
 
-KMOC_READINGS = {"kmoc": {}, "kmoc_2d": {"model": "2d"}, "kmoc_ff": {"model": "feedforward"},
-                 "kmoc_open": {"kind": "kmoc_open"}}  # label -> change to cfg.baseline_kmoc
+# label -> change to cfg.baseline_kmoc; no feed-forward: at KMOC's gain of 1 it is the 2-D
+# loop, and KMOC's references describe none (docs/readings.md item 14)
+KMOC_READINGS = {"kmoc": {}, "kmoc_2d": {"model": "2d"}, "kmoc_open": {"kind": "kmoc_open"}}
 
 
 def kmoc_baselines(cfg: DictConfig, n_seeds: int, seeds: list[int],
                    geometry: dict | None = None) -> list[tuple[str, Controller]]:
     """KMOC in every reading (docs/readings.md items 9, 14 and 16), from
     ``cfg.baseline_kmoc``: ``[("kmoc", its configured step, the 3-D one by default),
-    ("kmoc_2d", the 2-D loop), ("kmoc_ff", feed-forward), ("kmoc_open", the CC inverse)]``.
+    ("kmoc_2d", the 2-D loop), ("kmoc_open", the CC inverse)]``.
     KMOC does not learn: each reading is its own condition, the learners' runs unchanged."""
     return [(label, make_controller(OmegaConf.merge(cfg.baseline_kmoc, change), n_seeds,
                                     seeds, geometry))
