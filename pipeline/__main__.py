@@ -16,7 +16,12 @@ reported the same way (the parameter, then the likely cause and where the log is
 stage=<name> [overrides]``: hit or miss for the stage and its upstream, and why
 (:mod:`pipeline.engine.why_cli`).
 ``python -m pipeline diff [OLD] [NEW]``: what moved between two runs' results
-(:mod:`pipeline.results.diff`).
+(:mod:`pipeline.results.diff`). ``python -m pipeline --help``: :data:`USAGE`, one screen
+(the configuration: ``python -m pipeline --cfg job [overrides]``, Hydra's own).
+
+The overrides are composed and checked (:func:`pipeline.engine.checked.compose_checked`)
+before Hydra runs the stage, each value of a multirun's sweeps once, so that Hydra's
+own errors (a wrong type, an unknown key) are one line with exit 2 too.
 """
 
 import sys
@@ -30,6 +35,28 @@ register()
 EXIT_INVALID = 2
 EXIT_LINK = 3
 EXIT_FIT = 4
+USAGE = """\
+usage: python -m pipeline [stage=<name>] [key=value ...]   run a stage and what it needs
+       python -m pipeline -m key=a,b [...]                  a Hydra multirun (a sweep)
+       python -m pipeline why stage=<name> [overrides] [--all]  hit or miss, and why
+       python -m pipeline diff [OLD] [NEW]                  what moved between two runs
+       python -m pipeline cache export stage=<name> [overrides] --out FILE | --all
+       python -m pipeline cache import FILE                 share computed stages
+
+stages: {stages}
+
+common overrides (the defaults shown):
+  seeds={seeds} seed={seed}          the seeds a stage runs (seed .. seed + seeds - 1)
+  profile=smoke           tiny sizes, numbers meaningless (writes figures/runs/)
+  shield=paper|off|own_axis|uniform   shield.K_mm={K_mm:g} shield.beta={beta:g}
+  agent=madqn|dqn|kmoc    hw_train.episodes={episodes}   cache.force=true (recompute)
+  plant=twin|cc|remote plant.host=<robot>   robot=nylon|nitinol   effects=hardware|none
+  source=sim|recorded     jobs={jobs} threads={threads}   +member=<id> (a consistent twin)
+
+Every value is checked first: a bad one is refused in one line, exit 2.
+The whole configuration: python -m pipeline --cfg job [overrides] (Hydra's --hydra-help).
+Docs: README.md ("Using it"), docs/pipeline.md (configuration and overrides, cache, sweeps).
+"""
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
@@ -92,7 +119,43 @@ def _subcommand(name: str):
     return cli
 
 
+def _usage() -> str:
+    """:data:`USAGE` with the stage names and the composed defaults filled in."""
+    import textwrap
+
+    from pipeline.engine.checked import compose_checked
+    from pipeline.engine.registry import STAGE_NAMES
+
+    cfg = compose_checked([])
+    stages = textwrap.fill(", ".join(STAGE_NAMES), 88, subsequent_indent="        ")
+    return USAGE.format(stages=stages, seeds=cfg.seeds, seed=cfg.seed, jobs=cfg.jobs,
+                        threads=cfg.threads, K_mm=cfg.shield.K_mm, beta=cfg.shield.beta,
+                        episodes=cfg.hw_train.episodes)
+
+
+def _precheck(args: list[str]) -> None:
+    """Refuse, in one line with exit 2, what the run would refuse, before Hydra composes
+    (Hydra's own errors are several lines and exit 1). Hydra's flags other than ``-m``
+    (``--cfg``, ``--info``, ``-cp`` ...) are left to Hydra."""
+    from madqn.validate import InvalidValue
+    from pipeline.engine.checked import compose_checked, sweep_points
+
+    multirun = bool({"-m", "--multirun"} & set(args))
+    overrides = [a for a in args if a not in ("-m", "--multirun")]
+    if any(a.startswith("-") for a in overrides):
+        return
+    try:
+        for point in (sweep_points(overrides) if multirun else [overrides]):
+            compose_checked(point)
+    except InvalidValue as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(EXIT_INVALID)
+
+
 if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] in ("-h", "--help"):
+        print(_usage(), end="")
+        sys.exit(0)
     sub = _subcommand(sys.argv[1]) if len(sys.argv) > 1 else None
     if sub is not None:
         from madqn.hardware.errors import RemoteError
@@ -104,4 +167,5 @@ if __name__ == "__main__":
                         "5555")
             print(f"error: the robot link: {exc}\n  {_link_hint(exc, port)}", file=sys.stderr)
             sys.exit(EXIT_LINK)
+    _precheck(sys.argv[1:])
     main()

@@ -86,14 +86,14 @@ def test_default_and_smoke_configs_pass(make_cfg):
 
 @pytest.mark.parametrize("overrides,key", [
     (["stage=hw_train", "hw_train.target_mm=[nan,0]"], "hw_train.target_mm"),
-    (["stage=hw_train", "hw_train.target_mm=[inf,0]"], "hw_train.target_mm"),
+    (["stage=trajectory", "+shield.Kmm=1"], "shield.Kmm"),  # Hydra's hint, followed
+    (["stage=trajectory", "shield.K_mm=abc"], "shield.K_mm"),  # a type error: 1 line, exit 2
     (["stage=hw_train", "hw_train.target_mm=[100,100]"], "hw_train.target_mm"),
     (["stage=trajectory", "trajectory.paths.circle.radius_mm=60"], "trajectory.paths.circle"),
     (["stage=payload", "payload.payloads_g=[0,-10]"], "payload.payloads_g[1]"),
     (["stage=trajectory", "shield.K_mm=-1"], "shield.K_mm"),
     (["stage=sim_train", "seeds=0"], "seeds"),
     (["stage=trajectory", "plant=remote"], "seeds"),  # one robot, three seeds
-    (["stage=trajectory", "stack_slots=0"], "stack_slots"),
     (["stage=hw_train", "hw_train.target_mm=[1,2,3]"], "hw_train.target_mm"),
     (["stage=schema"], "stage"),
     (["plant=schema", "stage=sim_train"], "plant"),

@@ -1,7 +1,10 @@
 """Check every value of the composed config before any stage computes.
 
-The schema (``pipeline/engine/config.py``) already refuses misspelt keys and wrong types; this
-adds the rules a type cannot say: finite numbers, ranges, 2-element targets, targets and
+The schema (``pipeline/engine/config.py``) refuses misspelt keys and wrong types as Hydra
+composes (:mod:`pipeline.engine.checked` says them in one line); a key added with ``+``
+passes Hydra, so :func:`validate` first refuses every key no schema field declares (a
+free-form dict such as ``robot.params`` is checked by its own rule). It then adds the rules
+a type cannot say: finite numbers, ranges, 2-element targets, targets and
 paths inside the robot's reach, names of stages, plants and agents. Each rule is a
 :mod:`madqn.validate` check called with the full key, so a refusal is one line such as
 ``hw_train.target_mm: must be finite (got [nan, 0.0])``. :func:`validate` raises the
@@ -23,6 +26,7 @@ from pipeline.engine.config import HW_TRAIN_INITS, NITINOL_INITS, controller_kin
 PLANT_KINDS = ("cc", "twin", "remote")
 ROBOT_MODELS = ("twin", "nitinol")
 SOURCES = ("sim", "recorded")
+AGENT_NODES = ("agent", "baseline_dqn", "baseline_kmoc")
 # ConfigStore names that are not options of a group (the schema leaks into the choices)
 NOT_OPTIONS = ("schema",)
 
@@ -44,6 +48,7 @@ def validate(cfg: DictConfig, choices: Mapping[str, Any] | None = None,
         if choice in NOT_OPTIONS:
             raise InvalidValue(group, f"{choice!r} is the schema, not an option of {group}",
                                show_value=False)
+    _known_keys(cfg, "")
     c = OmegaConf.to_container(cfg, resolve=True)
     c.pop("hydra", None)
     _finite(c, "")
@@ -72,6 +77,23 @@ def validate(cfg: DictConfig, choices: Mapping[str, Any] | None = None,
                 and STAGES[stage].robot in ("nylon", "nitinol")):
             raise InvalidValue("seeds", f"plant=remote drives one physical robot, and stage "
                                f"{stage} runs one per seed: run with seeds=1", c["seeds"])
+
+
+def _known_keys(node: DictConfig, key: str) -> None:
+    """Every key of a schema node is a field of its dataclass (``+shield.Kmm=1`` passes
+    Hydra, which adds the key to the structured node); free-form dicts are left to their
+    rules, the agent nodes to :func:`_agents` (which names the kind's parameters)."""
+    from pipeline.engine.checked import schema_keys, unknown_key
+
+    fields = schema_keys(OmegaConf.get_type(node))
+    for k, child in node.items_ex(resolve=False):
+        full = f"{key}.{k}" if key else str(k)
+        if full == "hydra" or (not key and k in AGENT_NODES):
+            continue
+        if fields and k not in fields:
+            raise unknown_key(full, fields)
+        if isinstance(child, DictConfig):
+            _known_keys(child, full)
 
 
 def _finite(node: Any, key: str) -> None:
@@ -135,7 +157,7 @@ def _agents(c: dict) -> None:
     field's range wherever the kind has it (the library checks the rest when it builds)."""
     from madqn.agents import CONTROLLERS
 
-    for name in ("agent", "baseline_dqn", "baseline_kmoc"):
+    for name in AGENT_NODES:
         a = c[name]
         kind = v.check_choice(f"{name}.kind", a.get("kind"), controller_kinds())
         valid = CONTROLLERS[kind].hyperparameters()

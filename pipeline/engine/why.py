@@ -50,8 +50,9 @@ def newest_manifest(stage_dir: Path, exclude_key: str) -> dict | None:
 
 
 def explain(previous: dict | None, config: Mapping, upstream: Mapping[str, str], code: str,
-            versions: Mapping[str, str]) -> str:
-    """One line: why a key differs from the ``previous`` entry's manifest."""
+            versions: Mapping[str, str], shown: int | None = SHOWN) -> str:
+    """One line: why a key differs from the ``previous`` entry's manifest; the first
+    ``shown`` reasons named and the rest counted (None: every reason named)."""
     if previous is None:
         return "no earlier entry of this stage"
     before = {**previous.get("config", {}), **previous.get("key_extra", {})}
@@ -64,5 +65,8 @@ def explain(previous: dict | None, config: Mapping, upstream: Mapping[str, str],
     reasons += [f"library {d}" for d in differences(previous.get("versions", {}), versions)]
     if not reasons:
         return "its earlier entry was removed or damaged"
-    more = len(reasons) - SHOWN
-    return "; ".join(reasons[:SHOWN]) + (f"; and {more} more" if more > 0 else "")
+    if shown is None:
+        return "; ".join(reasons)
+    more = len(reasons) - shown
+    return "; ".join(reasons[:shown]) + (f"; and {more} more (why --all names them)"
+                                         if more > 0 else "")

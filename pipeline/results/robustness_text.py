@@ -96,8 +96,24 @@ def against_headline(table: pd.DataFrame, headline: pd.DataFrame, sizes: str) ->
     return "\n".join(lines) + "\n"
 
 
-if __name__ == "__main__":  # python -m pipeline.results.robustness_text figures/robustness.csv
-    import sys
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pipeline.results.robustness_text [TABLE]``: print :func:`reading` of the
+    map's table (default ``figures/robustness.csv``, written by ``make robustness``)."""
+    import argparse
 
-    print(reading(pd.read_csv(sys.argv[1] if len(sys.argv) > 1 else "figures/robustness.csv")),
-          end="")
+    ap = argparse.ArgumentParser(prog="python -m pipeline.results.robustness_text",
+                                 description="The robustness map's table read in words "
+                                             "(markdown on stdout).")
+    ap.add_argument("table", nargs="?", default="figures/robustness.csv",
+                    help="the map's table (default: %(default)s; make robustness writes it)")
+    args = ap.parse_args(argv)
+    try:
+        table = pd.read_csv(args.table)
+    except FileNotFoundError:
+        ap.exit(2, f"error: {args.table}: no such file (make robustness writes it)\n")
+    print(reading(table), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
