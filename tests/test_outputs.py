@@ -2,6 +2,7 @@
 file records its profile and config hash, and a smoke run leaves git status clean."""
 
 import csv
+import hashlib
 import os
 import re
 import shutil
@@ -47,8 +48,9 @@ def test_every_format_records_profile_and_hash(tmp_path):
     out.mkdir()
     for name in ("f.png", "f.pdf", "results.md", "results.tex", "results.csv"):
         stamp_file(tmp_path / name, out / name, STAMP)
+    digest = hashlib.sha256(b"# Results\n").hexdigest()[:12]  # the content, not the key
     assert (out / "results.md").read_text().rstrip().endswith(
-        "_Generated with profile smoke, config hash 0123456789ab, cache key k1._")
+        f"_Generated with profile smoke, config hash 0123456789ab, content sha256 {digest}._")
     assert (out / "results.tex").read_text().startswith("% generated with profile smoke")
     rows = list(csv.reader((out / "results.csv").open()))
     assert rows == [["a", "b", "profile", "config_hash"], ["1", "x, y", "smoke", "0123456789ab"]]
@@ -63,6 +65,25 @@ def test_every_format_records_profile_and_hash(tmp_path):
     info = pdf[int(offset):start]
     assert b"/Keywords (profile=smoke config_hash=0123456789ab)" in info
     assert re.search(rb"/Info " + obj + rb" 0 R /Prev \d+", pdf[start:])
+
+
+def test_a_stamp_moves_only_with_the_content(tmp_path):
+    """The same figure published from two cache entries (another key: the code moved, the
+    pixels did not) is the same file; another picture is another file."""
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    fig.savefig(tmp_path / "f.png")
+    fig.savefig(tmp_path / "f.pdf")
+    ax.plot([0, 1], [1, 0])
+    fig.savefig(tmp_path / "g.png")
+    plt.close(fig)
+    for name in ("f.png", "f.pdf"):
+        a = stamp_file(tmp_path / name, tmp_path / f"a-{name}", STAMP).read_bytes()
+        b = stamp_file(tmp_path / name, tmp_path / f"b-{name}",
+                       {**STAMP, "cache_key": "k2"}).read_bytes()
+        assert a == b, name
+    g = stamp_file(tmp_path / "g.png", tmp_path / "a-g.png", STAMP).read_bytes()
+    assert g != (tmp_path / "a-f.png").read_bytes()
 
 
 def _status() -> str:

@@ -24,20 +24,15 @@ pytestmark = pytest.mark.slow  # make check: the whole paper on the twin
 # every counted statement of data/paper/claims.yaml
 CLAIMS = [s.claim for s in claims_mod.load_statements() if s.counted == "claim"]
 PER_SEED = "data/results/per_seed.csv"
-# the per-seed rows computed from the loop's wall clock (episodes' wall_s): the host's own
-WALL_CLOCK_CLAIMS = ("measured compute",)
+HOST_PER_SEED = "data/results/host_per_seed.csv"  # the loop's wall clock: the host's own
+# what a run writes into the checkout that git tracks (figures/runs/ and host files ignored)
+TRACKED_OUTPUTS = ("figures", "data/results")
 
 
 def _committed(path: str) -> bytes:
     """The committed bytes of ``path`` (git's HEAD; the file as found where no git)."""
     out = subprocess.run(["git", "show", f"HEAD:{path}"], cwd=ROOT, capture_output=True)
     return out.stdout if out.returncode == 0 else (ROOT / path).read_bytes()
-
-
-def _host_free_lines(csv: bytes) -> list[bytes]:
-    """The per-seed CSV's lines without the wall-clock rows."""
-    return [line for line in csv.splitlines()
-            if not any(c.encode() in line for c in WALL_CLOCK_CLAIMS)]
 
 
 COMMITTED_PER_SEED = _committed(PER_SEED)  # read before the run below rewrites the file
@@ -69,20 +64,28 @@ def test_every_figure_and_table_is_written(results):
 
 def test_per_seed_values_are_the_committed_bytes(results):
     """The cross-host check: every per-seed value the run writes equals the committed one
-    byte for byte, the wall-clock rows aside (on another host they are its own time)."""
-    written = _host_free_lines((ROOT / PER_SEED).read_bytes())
-    committed = _host_free_lines(COMMITTED_PER_SEED)
+    byte for byte (the host's wall-clock lines are in host_per_seed.csv, untracked)."""
+    written = (ROOT / PER_SEED).read_bytes().splitlines()
+    committed = COMMITTED_PER_SEED.splitlines()
     assert len(written) == len(committed) > 600
     differ = [(a, b) for a, b in zip(committed, written, strict=True) if a != b]
     assert not differ, f"{len(differ)} per-seed rows differ, first: {differ[0]}"
 
 
-def test_host_free_lines_drop_only_the_wall_clock_rows():
-    lines = COMMITTED_PER_SEED.splitlines()
-    kept = _host_free_lines(COMMITTED_PER_SEED)
-    dropped = [line for line in lines if line not in kept]
-    assert dropped and all(b"measured compute" in line for line in dropped)
-    assert len(kept) > 600
+def test_the_wall_clock_lines_are_beside_the_committed_file(results):
+    assert b"measured compute" not in COMMITTED_PER_SEED
+    host = (ROOT / HOST_PER_SEED).read_bytes().splitlines()
+    assert len(host) > 10 and all(b"measured compute" in line for line in host[1:])
+
+
+def test_a_fresh_run_leaves_the_tracked_outputs_as_committed(results):
+    """make figures on any host leaves git status clean: a diff in a tracked output is a
+    result that moved (the host's numbers and the stamps' keys are kept out of them)."""
+    out = subprocess.run(["git", "status", "--porcelain", "--", *TRACKED_OUTPUTS], cwd=ROOT,
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip(f"no git checkout: {out.stderr.strip()}")
+    assert out.stdout == "", f"the run changed tracked outputs:\n{out.stdout}"
 
 
 @pytest.mark.parametrize("claim", CLAIMS)

@@ -84,7 +84,8 @@ def test_one_row_per_claim_with_its_verdict_word():
     # the counted claims only: 3 of the 4 rows (the sensitivity row is beside them)
     assert "Of the paper's 3 counted statements, 1 hold, 1 are inconclusive, 1 are " \
            "contradicted" in page
-    assert "over 5 seeds per stage (commit <code>abc1234</code>" in page
+    # the commit is this host's: a placeholder the page's script fills from host.js
+    assert "over 5 seeds per stage (commit <code data-host=\"commit\">abc1234</code>" in page
     for word in ("holds", "contradicted", "inconclusive", "reproduced"):
         assert re.search(rf'<span class="v \w+">{word}</span>', page), word
     rows = [a for t, a in parsed.tags if t == "tr" and "data-verdict" in a]
@@ -178,7 +179,11 @@ def test_publish_report_writes_the_page_beside_the_tables(make_cfg, tmp_path):
     assert page.count("data:image/png;base64,") == sum((out / f"{f.file}.png").exists()
                                                        for f in FIGURES)
     assert "The robustness map: not run" in page and "k" * 20 in page
-    assert "<code>" + "t" * 20 + "</code>" in page and "entry not in this cache" in page
+    assert "<code>" + "t" * 20 + "</code>" in page
+    # what only this host knows is beside the page, not in it (the page is the same anywhere)
+    host = (out / "host.js").read_text()
+    assert "entry not in this cache" in host and "entry not in this cache" not in page
+    assert report_io.host() in host and report_io.host() not in page
 
 
 def test_the_all_and_report_stages_publish_the_page(make_cfg, monkeypatch, tmp_path):

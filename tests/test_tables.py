@@ -147,12 +147,19 @@ def test_tables_are_written_and_parse_back(baseline, tmp_path):
     rows = rows.assign(deviation=np.where(rows.index == 0, "a listed reason", ""))
     written = tables.write_tables(rows, table, tmp_path)
     assert [p.name for p in written] == ["results.csv", "claims.csv", "results.md",
-                                         "results.tex"]
+                                         "results.tex", "host.csv"]
+    # this host's measured compute beside the tracked tables, never in them
+    host = pd.read_csv(tmp_path / "host.csv")
+    kept = pd.read_csv(tmp_path / "claims.csv")
+    assert len(host) >= 2 and host["claim"].str.contains("measured compute").all()
+    assert not kept["claim"].str.contains("measured compute").any()
+    assert len(host) + len(kept) == len(table)
+    assert "host.csv" in (tmp_path / "results.md").read_text()
     back = pd.read_csv(tmp_path / "results.csv", keep_default_na=False)
     assert len(back) == len(rows) and list(back.columns) == paper.ROW_COLUMNS
     assert back["reproduced"].astype(float).to_numpy() == pytest.approx(rows.reproduced, rel=1e-5)
     md = (tmp_path / "results.md").read_text()
-    assert md.count("\n| ") >= len(rows) + len(table) and "a listed reason" in md
+    assert md.count("\n| ") >= len(rows) + len(kept) and "a listed reason" in md
     tex = (tmp_path / "results.tex").read_text()
     assert tex.count(r"\toprule") == 2 and r"rms\_after\_25" in tex
     assert tables.fmt(0.31234) == "0.312" and tables.fmt(float("nan")) == "-"
@@ -225,6 +232,11 @@ def test_rederived_from_the_per_seed_file_equals_the_pipeline(baseline, tmp_path
     assert rows2["reproduced"].astype(float).to_numpy() == pytest.approx(rows["reproduced"],
                                                                       rel=1e-5)
     assert rows2["ci_low"].astype(float).to_numpy() == pytest.approx(rows["ci_low"], rel=1e-5)
+    host = pd.read_csv(tmp_path / "again" / "host.csv", keep_default_na=False)
+    on_host = tables.host_measured(direct["claim"])
+    assert list(host["claim"]) == list(direct[on_host]["claim"])  # host_per_seed.csv read
+    assert list(host["verdict"]) == list(direct[on_host]["verdict"])
+    direct = direct[~on_host].reset_index(drop=True)
     assert list(claims2["claim"]) == list(direct["claim"])
     assert list(claims2["verdict"]) == list(direct["verdict"])
     assert list(claims2["significant"]) == list(direct["significant"].fillna(""))

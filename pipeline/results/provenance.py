@@ -7,6 +7,9 @@ result) writes ``figures/runs/<profile>-<config hash>/``, which git ignores, unl
 records the profile and the config hash it came from: a footer line in ``results.md``,
 a comment in ``results.tex``, ``profile`` and ``config_hash`` columns in ``results.csv``,
 text chunks in the PNGs and the Info dictionary (``Subject``, ``Keywords``) of the PDFs.
+The footer, comment and metadata also carry the sha256 of the file's own content (not the
+cache key, which moves with any change to the code): a published file changes only when
+its content does, so a diff in a tracked output means a result moved.
 """
 
 from __future__ import annotations
@@ -92,8 +95,10 @@ def provenance(cfg: DictConfig, key: str = "") -> dict[str, str]:
 
 
 # the default run's per-seed values, the committed re-derivable record of the results
+# (and beside it, untracked, this host's measured-compute lines: pipeline.results.tables)
 RESULTS_DIR = Path("data") / "results"
 PER_SEED = "per_seed.csv"
+HOST_PER_SEED = "host_per_seed.csv"
 
 
 def publish(entry, cfg: DictConfig) -> list[Path]:
@@ -106,7 +111,7 @@ def publish(entry, cfg: DictConfig) -> list[Path]:
     written = []
     for name in entry.manifest["meta"]["files"]:
         dst = out / name
-        if name == PER_SEED and out == Path(DEFAULT_OUT):
+        if name in (PER_SEED, HOST_PER_SEED) and out == Path(DEFAULT_OUT):
             RESULTS_DIR.mkdir(parents=True, exist_ok=True)
             dst = RESULTS_DIR / name
         written.append(stamp_file(entry.path / name, dst, stamp))
@@ -115,11 +120,18 @@ def publish(entry, cfg: DictConfig) -> list[Path]:
 
 def stamp_line(stamp: dict[str, str]) -> str:
     return (f"profile {stamp['profile']}, config hash {stamp['config_hash']}, "
-            f"cache key {stamp.get('cache_key', '')}")
+            f"content sha256 {stamp.get('content', '')}")
+
+
+def content_hash(data: bytes) -> str:
+    """12 hex digits of a file's unstamped bytes: the stamp that moves only with them."""
+    return hashlib.sha256(data).hexdigest()[:12]
 
 
 def stamp_file(src: Path, dst: Path, stamp: dict[str, str]) -> Path:
-    """Copy ``src`` to ``dst`` with the provenance recorded in a way its format keeps."""
+    """Copy ``src`` to ``dst`` with the provenance recorded in a way its format keeps
+    (``stamp``'s profile and config hash, and the sha256 of ``src``'s content)."""
+    stamp = {**stamp, "content": content_hash(src.read_bytes())}
     suffix = src.suffix.lower()
     if suffix == ".md":
         footer = f"\n\n_Generated with {stamp_line(stamp)}._\n"

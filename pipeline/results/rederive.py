@@ -87,8 +87,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("per_seed", nargs="?", default=str(ROOT / "data" / "results" / "per_seed.csv"))
     ap.add_argument("--out", default=str(ROOT / "figures" / "runs" / "rederived"))
     args = ap.parse_args(argv)
-    table = pd.read_csv(args.per_seed, keep_default_na=True,
-                        dtype={"claim": str, "arm": str, "counted": str})
+    # this host's measured-compute lines, where a run here wrote them (pipeline.results.tables)
+    host = Path(args.per_seed).with_name(tables.HOST_PER_SEED)
+    table = pd.concat([pd.read_csv(f, keep_default_na=True,
+                                   dtype={"claim": str, "arm": str, "counted": str})
+                       for f in (Path(args.per_seed), host) if f == Path(args.per_seed)
+                       or f.exists()], ignore_index=True)
     table[["claim", "arm", "counted"]] = table[["claim", "arm", "counted"]].fillna("")
     rows, claims = rederive(table)
     written = tables.write_tables(rows, claims, Path(args.out))

@@ -20,6 +20,8 @@ from pipeline.results.one_run import headline_note
 from pipeline.results.report_assets import (
     CSS,
     FIGURES,
+    HOST_JS,
+    HOST_SECTION,
     JS,
     STAGE_FIGURE,
     VERDICT_CLASS,
@@ -279,7 +281,8 @@ def build_page(results: pd.DataFrame, claims: pd.DataFrame, *,
         f'<section id="verdict"><p><b>Of the paper\'s {total} counted statements, '
         + ", ".join(f"{n} {PHRASE.get(v, v)}" for v, n in counts.items())
         + f"</b> on {esc(prov.get('plant', 'the twin'))}, over {esc(seeds)} seeds per stage "
-        f"(commit <code>{esc(prov.get('commit', 'unknown'))}</code>, profile "
+        f"(commit <code data-host=\"commit\">{esc(prov.get('commit', 'unknown'))}</code>, "
+        f"profile "
         f"{esc(prov.get('profile', '-'))}, config hash <code>{esc(prov.get('config_hash', '-'))}"
         f"</code>).</p><div class=\"verdict\">{boxes}</div><p>Of its {len(results)} reported "
         f"numbers: {rows_line}" + (f", {no_ratio} take no ratio" if no_ratio else "")
@@ -291,15 +294,16 @@ def build_page(results: pd.DataFrame, claims: pd.DataFrame, *,
     nav = "".join(f'<a href="#{a}">{t}</a>' for a, t in (
         ("claims", "statements"), ("numbers", "numbers"), ("figures", "figures"),
         ("robustness", "robustness map"), ("deviations", "deviations"),
-        ("provenance", "provenance")))
+        ("host", "this host"), ("provenance", "provenance")))
     body = (verdict + claims_section(claims, dev_ids) + results_section(results, dev_ids)
             + figures_section(figures or {}, results, claims)
             + robustness_section(robustness, robustness_md, robustness_provenance or {},
                                  robustness_image)
-            + dev_html + provenance_section(prov))
+            + dev_html + HOST_SECTION + provenance_section(prov))
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             '<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<title>Reproduction report: {esc(TITLE)}</title><style>{CSS}</style></head><body>"
             f"<h1>Reproduction report</h1><p class=\"sub\">{esc(TITLE)} (Ji et al., IEEE RA-L), "
             f"reproduced on {esc(prov.get('plant', 'the hardware twin'))}.</p>"
-            f"<nav>{nav}</nav>{body}<script>{JS}</script></body></html>\n")
+            f"<nav>{nav}</nav>{body}<script src=\"host.js\"></script><script>{JS}{HOST_JS}"
+            "</script></body></html>\n")

@@ -207,3 +207,33 @@ document.querySelectorAll('select[data-table]').forEach(function(s){
 document.querySelectorAll('table[id]').forEach(function(t){if(document.querySelector(
  'select[data-table="'+t.id+'"]'))applyFilters(t.id);});
 """
+
+# What only the host that ran knows (its commit, machine, clock, the measured compute) is
+# in host.js beside the page (untracked; pipeline.results.report_io.split_host), so that
+# the tracked page is the same on every host; this script fills it in where it is present.
+HOST_SECTION = ('<section id="host"><h2>This host\'s run</h2><p id="host-run">Not on this '
+                "checkout: <code>make figures</code> writes <code>figures/host.js</code> "
+                "(not tracked: no two hosts share it) with the commit, machine and clock of "
+                "the run here and its measured-compute readings.</p></section>")
+HOST_JS = """
+(function(){var h=window.HOST_RUN;if(!h)return;var f=h.facts||{};
+ document.querySelectorAll('[data-host]').forEach(function(e){
+  var v=f[e.getAttribute('data-host')];if(v)e.textContent=v;});
+ document.querySelectorAll('#provenance table.kv th').forEach(function(th){
+  var v=f[th.textContent];if(v&&th.nextElementSibling)th.nextElementSibling.textContent=v;});
+ document.querySelectorAll('#provenance table:not(.kv) tbody tr').forEach(function(tr){
+  var s=(h.stages||{})[tr.cells[0].textContent];
+  if(s){tr.cells[2].textContent=s.computed;tr.cells[4].textContent=s.note;}});
+ var p=document.getElementById('host-run');if(!p)return;
+ var num=function(x){return typeof x!=='number'?(x===null?'-':String(x))
+  :Number.isInteger(x)?String(x):x.toPrecision(3);};
+ var t=document.createElement('table'),head=t.createTHead().insertRow();
+ ['statement','verdict','effect [95% CI]','seeds','detail'].forEach(function(c){
+  var th=document.createElement('th');th.textContent=c;head.appendChild(th);});
+ var b=t.createTBody();(h.claims||[]).forEach(function(c){var r=b.insertRow();
+  [c.claim,c.verdict,num(c.effect)+' ['+num(c.margin_low)+', '+num(c.margin_high)+']',
+   num(c.n_seeds),c.detail].forEach(function(v){r.insertCell().textContent=v;});});
+ p.textContent='The run on '+(f.host||'this host')+' ('+(f.commit||'')+'); its second '
+  +'readings on the measured compute (the loop\\'s wall clock), not counted, which no two '
+  +'hosts share (figures/host.csv):';p.parentNode.appendChild(t);})();
+"""

@@ -228,8 +228,7 @@ def folder_provenance(folder: Path, results: pd.DataFrame, cache_root: Path) -> 
     """What a published folder records of its run (the stamps), for rebuilding its page."""
     from pipeline.engine.cache import library_versions
 
-    stamp = _png_text(folder / f"{FIGURE_FILES[0]}.png").get("Comment", "")
-    key = stamp.rsplit("cache key ", 1)[-1].strip() if "cache key" in stamp else ""
+    key = _host_cache_key(folder)
     commit, date = file_commit(folder / "results.csv")
     entry = next((p for p in (cache_root / s / key for s in ("all", "figures")) if key
                   and (p / MANIFEST).exists()), None)
@@ -253,14 +252,59 @@ def folder_provenance(folder: Path, results: pd.DataFrame, cache_root: Path) -> 
             "the hardware stages' recorded logs are in data/recorded/")}
 
 
+def _host_cache_key(folder: Path) -> str:
+    """The tables' cache key a run here recorded in ``host.js`` ('' where none)."""
+    try:
+        text = (folder / HOST_PAGE).read_text(encoding="utf-8")
+        return str(json.loads(text.split("=", 1)[1].rstrip().rstrip(";")).get("cache key", ""))
+    except (OSError, ValueError, IndexError):
+        return ""
+
+
 def text_of(frame: pd.DataFrame, column: str) -> str:
     return str(frame[column].iloc[0]) if column in frame.columns and len(frame) else "-"
 
 
+# what only this host's run knows (its commit, machine, clock and measured compute): in
+# host.js beside the page, untracked, which the page's script reads (report_assets.HOST_JS)
+HOST_PAGE = "host.js"
+HOST_FACTS = ("commit", "commit note", "host", "page built", "tables and figures computed")
+HOST_STAGE_FACTS = ("computed", "note")
+HOST_PLACEHOLDER = "this host's: figures/host.js (make figures writes it)"
+HOST_CLAIM_COLUMNS = ("claim", "verdict", "effect", "margin_low", "margin_high", "n_seeds",
+                      "counted", "detail")
+
+
+def split_host(provenance: dict, folder: Path) -> tuple[dict, dict]:
+    """``(tracked, host)``: the page's provenance with this host's facts replaced by a
+    placeholder, and those facts with the host's measured-compute claims (``host.csv``)."""
+    from pipeline.results.tables import HOST_CLAIMS
+
+    tracked = {k: (HOST_PLACEHOLDER if k in HOST_FACTS else v) for k, v in provenance.items()}
+    tracked["stages"] = [{k: ("-" if k in HOST_STAGE_FACTS else v) for k, v in s.items()}
+                         for s in provenance.get("stages") or []]
+    host = {"facts": {k: str(provenance[k]) for k in HOST_FACTS if k in provenance},
+            "stages": {str(s.get("stage")): {k: str(s.get(k, "")) for k in HOST_STAGE_FACTS}
+                       for s in provenance.get("stages") or []},
+            "cache key": next((str(v) for k, v in provenance.items() if
+                               k.endswith("cache key") and v != "not recorded"), ""),
+            "claims": []}
+    if (folder / HOST_CLAIMS).exists():
+        table = pd.read_csv(folder / HOST_CLAIMS, keep_default_na=False, na_values=[""])
+        cols = [c for c in HOST_CLAIM_COLUMNS if c in table]
+        host["claims"] = json.loads(table[cols].to_json(orient="records"))
+    return tracked, host
+
+
 def write_page(folder: Path, provenance: dict, robustness_dir: Path,
                out: Path | None = None) -> Path:
-    """Build the page from ``folder``'s tables and figures into ``out`` (or beside them)."""
+    """Build the page from ``folder``'s tables and figures into ``out`` (or beside them),
+    and this host's facts into ``host.js`` beside it (:func:`split_host`)."""
     results, claims = _tables(folder)
+    out = out or folder / PAGE
+    provenance, host = split_host(provenance, folder)
+    (out.parent / HOST_PAGE).write_text("window.HOST_RUN = " + json.dumps(host, indent=1)
+                                        + ";\n", encoding="utf-8")
     figures = {f: data_uri(folder / f"{f}.png") for f in FIGURE_FILES
                if (folder / f"{f}.png").exists()}
     robustness, reading, rprov = robustness_inputs(robustness_dir)
@@ -270,7 +314,6 @@ def write_page(folder: Path, provenance: dict, robustness_dir: Path,
                       robustness_provenance=rprov,
                       robustness_image=data_uri(fig) if robustness is not None
                       and fig.exists() else None)
-    out = out or folder / PAGE
     out.write_text(page, encoding="utf-8")
     return out
 

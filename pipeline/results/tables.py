@@ -4,6 +4,11 @@
 rows and the claims, machine readable), ``results.md`` (rows, claims and deviations as
 GitHub tables) and ``results.tex`` (booktabs tables). Numbers are shown with three
 significant digits.
+
+The second readings on this host's measured compute (the loop's wall clock: no two hosts
+share them) go to ``host.csv`` and ``host_per_seed.csv`` instead, beside the others and
+ignored by git, so that a fresh run leaves the tracked tables as they were; the tracked
+tables say where they are, and the report page shows them.
 """
 
 from __future__ import annotations
@@ -16,6 +21,8 @@ import pandas as pd
 from pipeline.results import consistent
 from pipeline.results.verdict import CLAIM_VERDICTS, VERDICTS
 
+HOST_MARK = "measured compute"  # in a claim's name: its values are this host's wall clock
+HOST_CLAIMS, HOST_PER_SEED = "host.csv", "host_per_seed.csv"
 SHOWN = ["experiment", "condition", "metric", "reported", "reproduced", "95% CI", "seeds",
          "ratio", "ratio 95% t-CI", "verdict", "reported in 1-seed PI"]
 TEX_ESCAPES = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#",
@@ -162,21 +169,32 @@ def reading_counts(claims: pd.DataFrame) -> list[str]:
     return lines
 
 
+def host_measured(names: pd.Series) -> pd.Series:
+    """Which claim names are second readings on this host's measured compute."""
+    return names.fillna("").astype(str).str.contains(HOST_MARK, regex=False)
+
+
 def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                  per_seed: pd.DataFrame | None = None) -> list[Path]:
     """Write ``results.csv``, ``claims.csv`` (machine readable, for
     ``python -m pipeline.results.diff``), ``results.md`` and ``results.tex`` under
-    ``out_dir``."""
+    ``out_dir``; the host's measured-compute claims to ``host.csv`` (and their
+    per-seed lines to ``host_per_seed.csv``) instead (see the module docstring)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     csv, md, tex = out / "results.csv", out / "results.md", out / "results.tex"
-    claims_csv = out / "claims.csv"
+    claims_csv, host_csv = out / "claims.csv", out / HOST_CLAIMS
     rows.to_csv(csv, index=False, float_format="%.6g")
+    on_host = host_measured(claims["claim"])
+    claims, host = claims[~on_host], claims[on_host]
     claims.to_csv(claims_csv, index=False, float_format="%.6g")
-    extra = []
+    host.to_csv(host_csv, index=False, float_format="%.6g")
+    extra = [host_csv]
     if per_seed is not None:  # what python -m pipeline.results.rederive reads
-        extra = [out / "per_seed.csv"]
-        per_seed.to_csv(extra[0], index=False, float_format="%.10g")
+        lines = (per_seed["kind"] == "claim") & host_measured(per_seed["claim"])
+        extra += [out / "per_seed.csv", out / HOST_PER_SEED]
+        per_seed[~lines].to_csv(extra[1], index=False, float_format="%.10g")
+        per_seed[lines].to_csv(extra[2], index=False, float_format="%.10g")
 
     shown = display_rows(rows)
     deviations = rows[rows["deviation"] != ""]
@@ -195,7 +213,11 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                   f"inconclusive). Beside them, not counted: "
                   f"{int((claims['counted'] == 'sensitivity').sum())} second readings "
                   f"(sensitivity) and {int((claims['counted'] == 'summary').sum())} summary "
-                  f"rows. By seed means alone, {passed} of {len(claims)} rows hold.")
+                  f"rows. By seed means alone, {passed} of {len(claims)} rows hold."
+                  + (f" {len(host)} more second readings measure this host's compute (the "
+                     f"loop's wall clock, which no two hosts share): they are in {HOST_CLAIMS} "
+                     f"beside this file, not tracked, and on the report page."
+                     if len(host) else ""))
     counts = rows["verdict"].value_counts()
     judged = ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS)
     md_parts = ["# Results: the paper's statements and numbers, reproduced", "",
