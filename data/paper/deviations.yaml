@@ -4,6 +4,9 @@
 # Each reason names the reading (docs/readings.md) or the assumption (docs/models.md) it
 # depends on; figures/robustness.csv shows how each claim moves with each assumption.
 # The tables show these reasons; tests/test_paper.py skips the listed items with them.
+# The numbers in the reasons are the run's: tests/test_doc_numbers.py reads each from the
+# tables (figures/results.csv, claims.csv, data/results/per_seed.csv) and fails when one
+# disagrees; a reason keeps its words, its numbers follow the run.
 
 - experiment: payload
   condition: "*/kmoc"
@@ -30,8 +33,8 @@
     the episode's last-10-step error staying under 0.35 mm): on the CC lattice no action
     leaves an axis still for MADQN, so at the target it alternates between the one
     lattice point within 0.25 mm and its neighbours, ending 92 % of episodes 91-100 early
-    but with a tail error of 0.41 mm; the single agent can hold one axis and settles at
-    0.32 mm. The paper reads its simulation off the reward curves (Fig. 4): by those,
+    but with a tail error of 0.42 mm; the single agent can hold one axis and settles at
+    0.31 mm. The paper reads its simulation off the reward curves (Fig. 4): by those,
     MADQN's summed return ends higher and spreads less than the single agent's (the two
     return claims hold)
 
@@ -91,7 +94,7 @@
   reason: >-
     reading item 13 (stabilisation of the summed return's 10-episode trailing mean
     within 10 % of its range of its final level): on the CC simulator MADQN's return
-    settles by episode 24 (seeds 22-26), the paper's by 60-70; its simulator
+    settles by episode 24 (seeds 21-27), the paper's by 60-70; its simulator
     is not described beyond the CC model, so the learning speed it gives is not ours
 
 - experiment: hw_train
@@ -106,7 +109,7 @@
   condition: dqn/madqn
   metric: train_time_ratio
   reason: >-
-    reading item 2 (8-output single agent, one axis a step): the single agent needs 1.39x
+    reading item 2 (8-output single agent, one axis a step): the single agent needs 1.49x
     MADQN's steps over 100 episodes on the twin, not 3x; the joint 16-action reading is
     a map axis
 
@@ -115,8 +118,8 @@
   metric: max
   reason: >-
     maxima grow with the samples taken, and the paths' sizes and periods are assumptions
-    (the paper gives none: docs/models.md): the shielded maxima are 1.7-2.2x the paper's,
-    the unshielded 0.47-2.5x, while every RMS of the same runs is within 0.85-1.17x
+    (the paper gives none: docs/models.md): the shielded maxima are 1.85-2.16x the paper's,
+    the unshielded 0.47-2.60x, while every RMS of the same runs is within 0.88-1.19x
 
 - claim: "foam: the (10, 16) error declines"
   reason: >-

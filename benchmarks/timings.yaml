@@ -1,0 +1,32 @@
+# The measured times and counts the README quotes, one record per measurement, each with
+# its host, commit and where it is written up (benchmarks/README.md unless `source` says
+# otherwise). tests/test_doc_numbers.py checks every such number of README.md against this
+# file: a new measurement goes here first, then into the README.
+hosts:
+  intel: 2-core Intel Xeon (family 6, model 167)
+  amd: 2-core AMD EPYC (family 25, model 1)
+
+# make setup on a fresh clone (s)
+make_setup:
+  - {host: intel, commit: cccc7d2, seconds: 48}
+  - {host: intel, commit: 08a4b78, seconds: 54}
+  - {host: intel, commit: d4ae7cf, seconds: 54}
+  - {host: intel, commit: d6fd1d1, seconds: 55.9}
+  - {host: intel, commit: d51f5e4, seconds: 63}
+  - {host: intel, commit: 9e682de, seconds: 69}
+
+# make figures on an empty cache at 5 seeds, fresh clone (s); warm: the second run
+cold_figures:
+  - {host: intel, commit: d6fd1d1, seconds: 467.7, warm_seconds: 7.0, setup_seconds: 55.9}
+  - {host: amd, commit: 18489a0, seconds: 1004.2}
+
+# make test (pytest -m "not slow", a worker per core) from a fresh clone (s)
+make_test:
+  - {host: intel, commit: d51f5e4, seconds: 330, passed: 646}
+  - {host: intel, commit: 9e682de, seconds: 318, passed: 666}
+  - {host: amd, commit: 4eeea7d, seconds: 614, passed: 759}
+
+# make check (the tests marked slow) on an empty cache: it runs the whole paper first (s)
+make_check:
+  - {host: intel, commit: 9e682de, seconds: 424, passed: 34, skipped: 12}
+  - {host: amd, commit: 4eeea7d, seconds: 1169}
