@@ -276,3 +276,21 @@ def test_the_helpers_read_what_they_name():
     assert span([0.271, 0.272]) == "0.27" and span([2.16, 2.47]) == "2.16-2.47"
     assert detail("hw_train: MADQN needs fewer steps than single DQN") == [5098, 7601]
     assert len(seeds_of("sim_train", "madqn", "stable_episode")) == 5
+
+
+@pytest.mark.slow  # trains 3 seeds for 100 episodes: minutes (make check)
+def test_the_library_snippet_prints_what_the_docs_say():
+    """docs/pipeline.md's library snippet, run as written, prints the RMS the text quotes."""
+    import subprocess
+    import sys
+
+    text = (ROOT / "docs" / "pipeline.md").read_text()
+    code = text.split("## The library (`madqn/`)", 1)[1].split("```python\n", 1)[1]
+    code = code.split("```", 1)[0]
+    quoted = re.search(r"It prints ([\d.]+), ([\d.]+) and ([\d.]+) mm", text)
+    assert quoted, "the text says what the snippet prints"
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         timeout=1800)
+    assert out.returncode == 0, out.stderr[-2000:]
+    printed = [float(line.split()[1]) for line in out.stdout.splitlines()[1:4]]
+    assert [f"{v:.3f}" for v in printed] == list(quoted.groups())
