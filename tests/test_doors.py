@@ -19,6 +19,7 @@ BAD = [
     (["stage=hw_train", "++hw_train.episodez=5"], "hw_train.episodez"),
     (["stage=trajectory", "+foo=1"], "foo"),
     (["stage=trajectory", "+agent.foo=1"], "agent.foo"),
+    (["stage=trajectory", "baseline_kmoc.lr=0.1"], "baseline_kmoc.lr"),  # another kind's
     (["stage=trajectory", "+robot.params.foo=1"], "robot.params.foo"),
     (["stage=trajectory", "shield.K_mm=abc"], "shield.K_mm"),  # a type error
     (["stage=trajectory", "seeds=1.5"], "seeds"),

@@ -79,10 +79,11 @@ def test_a_controller_in_its_own_module_runs_a_smoke_stage(tmp_path):
 def test_another_kinds_field_is_refused_by_name(tmp_path):
     out = _pipeline(tmp_path, "stage=trajectory", "agent=prop", "profile=smoke",
                     "agent.gamma=0.9")
-    assert out.returncode != 0
-    assert "Key 'gamma' not in 'PropAgentConf'" in out.stderr
+    assert out.returncode == 2  # one line, before anything runs (pipeline.engine.checked)
+    assert out.stderr.startswith("error: agent.gamma: is not a parameter of agent kind 'prop'")
     out = _pipeline(tmp_path, "stage=trajectory", "profile=smoke", "baseline_kmoc.lr=0.1")
-    assert out.returncode != 0 and "Key 'lr' not in 'KmocAgentConf'" in out.stderr
+    assert out.returncode == 2 and out.stderr.startswith(
+        "error: baseline_kmoc.lr: is not a parameter of agent kind 'kmoc'")
 
 
 def test_a_field_missing_from_the_schema_line_is_still_refused(make_cfg):

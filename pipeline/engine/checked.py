@@ -34,6 +34,15 @@ def schema_keys(cls: type | None) -> list[str]:
     return [f.name for f in dataclasses.fields(cls)]
 
 
+def _agent_kind(cls: type | None) -> str | None:
+    """The controller kind of an agent schema (:func:`pipeline.engine.config.agent_schema`),
+    else None."""
+    if cls is None or not dataclasses.is_dataclass(cls) or not cls.__name__.endswith(
+            "AgentConf"):
+        return None
+    return next((str(f.default) for f in dataclasses.fields(cls) if f.name == "kind"), None)
+
+
 def unknown_key(key: str, keys: list[str]) -> InvalidValue:
     """The refusal of a key the schema does not know, naming the keys it does."""
     where = key.rsplit(".", 1)[0] if "." in key else "the configuration"
@@ -54,6 +63,11 @@ def _from_omegaconf(cause: Exception) -> InvalidValue | None:
         if not keys:  # a free-form dict (robot.params, effects.params): its keys are added
             where = key.rsplit(".", 1)[0]
             return InvalidValue(key, f"is not set in {where}; add it with +{key}=<value>",
+                                show_value=False)
+        kind = _agent_kind(getattr(cause, "object_type", None))
+        if kind is not None:  # as pipeline.engine.validate._agents says it
+            return InvalidValue(key, f"is not a parameter of agent kind {kind!r} (valid: "
+                                f"{', '.join(k for k in keys if k != 'kind')})",
                                 show_value=False)
         return unknown_key(key, keys)
     if "is not a ListConfig" in text:
