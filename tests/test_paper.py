@@ -27,6 +27,8 @@ PER_SEED = "data/results/per_seed.csv"
 HOST_PER_SEED = "data/results/host_per_seed.csv"  # the loop's wall clock: the host's own
 # what a run writes into the checkout that git tracks (figures/runs/ and host files ignored)
 TRACKED_OUTPUTS = ("figures", "data/results")
+# the README's picture of the page: tests/test_report.py's browser test takes it, not the run
+SCREENSHOT = "figures/report.png"
 
 
 def _committed(path: str) -> bytes:
@@ -81,8 +83,8 @@ def test_the_wall_clock_lines_are_beside_the_committed_file(results):
 def test_a_fresh_run_leaves_the_tracked_outputs_as_committed(results):
     """make figures on any host leaves git status clean: a diff in a tracked output is a
     result that moved (the host's numbers and the stamps' keys are kept out of them)."""
-    out = subprocess.run(["git", "status", "--porcelain", "--", *TRACKED_OUTPUTS], cwd=ROOT,
-                         capture_output=True, text=True)
+    out = subprocess.run(["git", "status", "--porcelain", "--", *TRACKED_OUTPUTS,
+                          f":!{SCREENSHOT}"], cwd=ROOT, capture_output=True, text=True)
     if out.returncode != 0:
         pytest.skip(f"no git checkout: {out.stderr.strip()}")
     assert out.stdout == "", f"the run changed tracked outputs:\n{out.stdout}"
