@@ -32,6 +32,11 @@ BAD = [
 ]
 
 
+def pick(*overrides: str) -> list[tuple[list[str], str]]:
+    """The cases of :data:`BAD` whose last override is one of ``overrides``."""
+    return [case for case in BAD if case[0][-1] in overrides]
+
+
 @pytest.mark.parametrize("overrides,key", BAD)
 def test_compose_checked_refuses_by_name(overrides, key):
     with pytest.raises(InvalidValue) as caught:
@@ -51,7 +56,8 @@ def test_documented_plus_doors_pass():
         compose_checked(["stage=trajectory", "robot.params.payload_g=10"])
 
 
-@pytest.mark.parametrize("overrides,key", BAD[:1] + BAD[7:8] + BAD[10:12])
+@pytest.mark.parametrize("overrides,key", pick("+shield.Kmm=1", "shield.K_mm=abc",
+                                                "shield.K_mm=-1", "stage=nope"))
 def test_why_refuses_what_the_run_refuses(overrides, key, capsys):
     from pipeline.engine import why_cli
 
@@ -61,7 +67,7 @@ def test_why_refuses_what_the_run_refuses(overrides, key, capsys):
 
 
 @pytest.mark.parametrize("overrides,key", [
-    (BAD[2][0], "hw_train.episodez"),
+    *pick("+hw_train.episodez=5"),
     (["-m", "stage=trajectory", "shield.K_mm=1,abc"], "shield.K_mm"),  # a sweep's value
     (["-m", "stage=trajectory", "+shield.Kmm=1,2"], "shield.Kmm"),
 ])
@@ -115,3 +121,16 @@ def test_robustness_text_help(capsys):
     with pytest.raises(SystemExit) as caught:
         robustness_text.main(["/nonexistent/robustness.csv"])
     assert caught.value.code == 2
+
+
+@pytest.mark.parametrize("overrides,key", pick("+shield.Kmm=1", "shield.K_mm=abc",
+                                                "stage=nope"))
+def test_cache_export_refuses_what_the_run_refuses(overrides, key, tmp_path):
+    import io
+
+    from pipeline.engine import share_cli
+
+    out, err = io.StringIO(), io.StringIO()
+    code = share_cli.cli(["export", *overrides, "--out", str(tmp_path / "a.tar")], out, err)
+    assert code == 2 and err.getvalue().strip().splitlines()[0].startswith(f"error: {key}:")
+    assert not (tmp_path / "a.tar").exists()

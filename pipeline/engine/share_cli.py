@@ -30,12 +30,17 @@ def compose(overrides: Sequence[str]):
     """The pipeline's config for Hydra ``overrides``, composed as the command line does."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
+    from hydra.errors import HydraException
 
+    from pipeline.engine.checked import composition_error
     from pipeline.engine.config import register
 
     register()
     with initialize_config_dir(config_dir=str(cache_mod.ROOT / "conf"), version_base="1.3"):
-        return hydra_compose(config_name="config", overrides=list(overrides))
+        try:
+            return hydra_compose(config_name="config", overrides=list(overrides))
+        except HydraException as exc:  # one line naming the key, as the run says it
+            raise composition_error(exc) from None
 
 
 def _mb(n: int) -> str:
@@ -80,15 +85,14 @@ def cli(argv: Sequence[str], out: TextIO | None = None, err: TextIO | None = Non
     args = parser.parse_intermixed_args(rest)
 
     from madqn.validate import InvalidValue
-    from pipeline.engine.validate import validate
+    from pipeline.engine.checked import compose_checked
 
     staged = any(o.startswith("stage=") for o in args.overrides)
     if command == "export" and args.all == staged:
         parser.error("name one stage (stage=<name>) or --all")
     try:
-        cfg = compose(args.overrides)
-        if staged:
-            validate(cfg)
+        # a stage's entry: the overrides checked as the run checks them (pipeline.engine.checked)
+        cfg = compose_checked(args.overrides) if staged else compose(args.overrides)
         cache = Cache(cfg.cache.dir)
         if command == "import":
             return _print_import(cache, import_archive(
