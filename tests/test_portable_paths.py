@@ -31,6 +31,10 @@ FORCED = {
     "MKL_ENABLE_INSTRUCTIONS": "SSE4_2",
 }
 PATHS = {"default": {}, **{k: {k: v} for k, v in FORCED.items()}, "all": dict(FORCED)}
+# glibc's libm picks FMA variants of exp, log, sin, ... on CPUs that have FMA, and their
+# last bits differ from the plain ones; this turns them off (and AVX2/AVX-512 with them)
+GLIBC = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX512F,-AVX2,-FMA"}
+ENVS = {**PATHS, "glibc_no_fma": GLIBC}
 
 
 def _frames_bytes(cache_dir) -> dict[str, bytes]:
@@ -46,16 +50,17 @@ def _frames_bytes(cache_dir) -> dict[str, bytes]:
     return out
 
 
-def _run(path: str, tmp_path) -> dict[str, bytes]:
-    env = {k: v for k, v in os.environ.items() if k not in FORCED}
-    env.update(PATHS[path])
+def _run(path: str, tmp_path, stage: tuple[str, ...] = STAGE,
+         expect: tuple[str, ...] = ("hw_train/summary", "foam/summary")) -> dict[str, bytes]:
+    env = {k: v for k, v in os.environ.items() if k not in FORCED and k not in GLIBC}
+    env.update(ENVS[path])
     cache = tmp_path / path
-    out = subprocess.run([sys.executable, "-m", "pipeline", *STAGE, f"cache.dir={cache}",
+    out = subprocess.run([sys.executable, "-m", "pipeline", *stage, f"cache.dir={cache}",
                           f"hydra.run.dir={cache}/hydra"], cwd=ROOT, env=env,
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     frames = _frames_bytes(cache)
-    assert {"hw_train/summary", "foam/summary"} <= set(frames), sorted(frames)
+    assert set(expect) <= set(frames), sorted(frames)
     return frames
 
 
@@ -81,3 +86,28 @@ def test_frames_bytes_see_a_change(default_frames):
         frame.loc[0, col]) + 1e-300).iloc[0])
     assert bumped.to_csv(index=False, float_format="%.17g") != frame.to_csv(
         index=False, float_format="%.17g")
+
+
+# the dynamic twin: the policy trained and tracking on MuJoCo (its C code calls libm)
+MUJOCO_STAGE = ("stage=trajectory", "plant=mujoco", "profile=smoke", "seeds=1",
+                "hw_train.episodes=1", "trajectory.lead_in_steps=2",
+                "trajectory.paths.circle.loops=0.02", "trajectory.paths.square.loops=0.02",
+                "trajectory.paths.infinity.loops=0.02", "jobs=1")
+
+
+@pytest.mark.slow
+def test_the_dynamic_twin_writes_the_same_bytes_on_every_forced_path(tmp_path):
+    expect = ("hw_train/summary", "trajectory/summary")
+    default = _run("default", tmp_path / "d", MUJOCO_STAGE, expect)
+    forced = _run("all", tmp_path / "f", MUJOCO_STAGE, expect)
+    assert [k for k in forced if forced[k] != default[k]] == []
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="a known host dependence: without glibc's FMA variants "
+                   "of its libm the run's bytes differ, so the committed values hold on every "
+                   "x86-64 host with FMA (Intel since 2013, AMD since 2012), not on one without; "
+                   "the calls are not yet isolated (docs/pipeline.md, Same bits on every host)")
+def test_glibcs_libm_without_fma_writes_the_default_bytes(default_frames, tmp_path):
+    frames = _run("glibc_no_fma", tmp_path)
+    assert [k for k in frames if frames[k] != default_frames[k]] == []
