@@ -76,10 +76,34 @@ def _circle_tips(timestep_s: float, **params) -> np.ndarray:
 @pytest.mark.parametrize("payload", [dict(), dict(payload_g=30.0),
                                      dict(payload_g=30.0, payload_rigid=True)])
 def test_halving_the_step_moves_the_tip_under_10_um_at_the_corner(payload):
+    # the reference: half the step, the cables linearised every substep (the spatial
+    # tendons' forces, test below); the run: the default step and cable updates
     h = DynamicParams().timestep_s
     a = _circle_tips(h, **LIGHT_STIFF, **payload)
-    b = _circle_tips(h / 2, **LIGHT_STIFF, **payload)
+    b = _circle_tips(h / 2, cable_update_substeps=1, **LIGHT_STIFF, **payload)
     assert np.abs(a - b).max() < 0.01
+
+
+def test_linearised_cables_are_the_spatial_tendons_at_the_linearisation_pose():
+    plant = make_plant("mujoco", effects=False, payload_g=10.0, **LIGHT_STIFF)
+    plant.reset(seed=0)
+    spatial = mujoco.MjModel.from_xml_string(plant.mjcf_xml)
+    exact = mujoco.MjData(spatial)
+    rng = np.random.default_rng(0)
+    n = plant.n_disks
+    for _ in range(3):  # bent poses past the stops, both ways
+        theta = rng.uniform(-0.3, 0.3, n)
+        plant.data.qpos[:n] = exact.qpos[:n] = theta
+        plant.data.qvel[:n] = exact.qvel[:n] = rng.normal(0.0, 1.0, n)
+        ctrl = cable_ctrl_m(plant.params, motor_pulls(np.array([2.0, -1.0])))
+        plant.set_cables(ctrl)
+        exact.ctrl[:4] = ctrl
+        mujoco.mj_forward(plant.model, plant.data)
+        mujoco.mj_forward(spatial, exact)
+        # the tensions (N) with their damping (speeds: the Jacobian), the joint torques (N m)
+        assert np.abs(plant.data.actuator_force[:4] - exact.actuator_force[:4]).max() < 1e-9
+        assert np.abs(plant.data.qfrc_actuator - exact.qfrc_actuator).max() < 1e-12
+        assert exact.actuator_force[:4].min() < -0.1  # a cable taut
 
 
 def _kmoc_rms(plant_name: str, seeds, **params) -> np.ndarray:
@@ -138,8 +162,8 @@ def test_latency_switches_within_the_period():
     half.reset(seed=0)
     ref.reset(seed=0)
     tip = half.step([1.0, 0.0]).true_tip_mm
-    ref.data.ctrl[:4] = cable_ctrl_m(ref.params, motor_pulls(np.array([1.0, 0.0])))
-    mujoco.mj_step(ref.model, ref.data, nstep=ref.n_substeps // 2)
+    ref.set_cables(cable_ctrl_m(ref.params, motor_pulls(np.array([1.0, 0.0]))))
+    ref.advance(ref.n_substeps // 2)
     assert np.abs(tip - ref.backbone_mm()[-1]).max() < 1e-6  # the first half: at rest
     assert np.abs(tip - ref.reset(seed=0).true_tip_mm).max() > 0.1  # it did move
 

@@ -23,9 +23,11 @@ Forces reproduced exactly as the twin's energy defines them:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from madqn.robot.scene import G_M_PER_S2
 from madqn.robot.twin import NylonParams
@@ -53,6 +55,7 @@ class DynamicParams:
     disk_diameter_mm: float = 8.0  # outer disk diameter (the 8 mm robot, paper II-A), mm
     armature_kg_m2: float = 0.0  # added joint inertia (numerics only; 0: none)
     timestep_s: float = 2.5e-4  # MuJoCo step, s (chosen by the convergence test)
+    cable_update_substeps: int = 50  # substeps between the cables' linearisations
     integrator: str = "implicitfast"  # MuJoCo integrator
 
     def __post_init__(self) -> None:
@@ -65,6 +68,10 @@ class DynamicParams:
             val = getattr(self, name)
             if not (np.isfinite(val) and val > 0):
                 raise ValueError(f"{name} must be positive, got {val!r}")
+        if int(self.cable_update_substeps) != self.cable_update_substeps or \
+                self.cable_update_substeps < 1:
+            raise ValueError("cable_update_substeps must be a positive integer, got "
+                             f"{self.cable_update_substeps!r}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
 
@@ -86,6 +93,44 @@ def cable_ctrl_m(robot: NylonParams, motor_mm: np.ndarray) -> np.ndarray:
     return cable_rest_m(robot) - (np.asarray(motor_mm, dtype=float) + e0_mm) * MM
 
 
+def hole_offsets_mm(robot: NylonParams) -> np.ndarray:
+    """Each cable hole's offset (4, n) mm along joint ``j``'s bending direction
+    (``axis x z``: +x for a pitch joint, +y for a yaw joint); the chord of joint ``j`` for
+    cable ``i`` is ``g cos(theta/2) - 2 rho_ij sin(theta/2)`` (madqn.robot.chain)."""
+    n, r = robot.n_disks, robot.r_mm
+    holes = np.array([[0.0, r], [r, 0.0], [0.0, -r], [-r, 0.0]])  # (x, y) of motors 1..4
+    bend = np.array([[1.0, 0.0] if j % 2 == 0 else [0.0, 1.0] for j in range(n)])
+    return holes @ bend.T
+
+
+def cable_linearisation_m(robot: NylonParams, rho_mm: np.ndarray,
+                          theta_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cables' lengths linearised about the joint angles ``theta_rad`` (n,): the
+    coefficients ``dL_i/dtheta_j`` (4, n) m/rad and the offsets (4,) m such that
+    ``L_i = offset_i + sum_j coef_ij theta_j`` to first order (``L`` the spatial
+    tendon's: the chords plus ``n disk``)."""
+    return _linearise(robot.gap_mm * MM, robot.n_disks * robot.disk_mm * MM,
+                      np.asarray(rho_mm, dtype=float) * MM,
+                      np.ascontiguousarray(theta_rad, dtype=float))
+
+
+@njit(cache=True)
+def _linearise(g_m, disks_m, rho_m, theta_rad):
+    # scalar libm calls in a fixed order, no fastmath: the same bits on every host
+    n = theta_rad.shape[0]
+    coef = np.empty((4, n))
+    offset = np.full(4, disks_m)
+    for j in range(n):
+        th = theta_rad[j]
+        c, s = math.cos(0.5 * th), math.sin(0.5 * th)
+        for i in range(4):
+            rho = rho_m[i, j]
+            d = -0.5 * g_m * s - rho * c  # d chord / d theta
+            coef[i, j] = d
+            offset[i] += (g_m * c - 2.0 * rho * s) - d * th
+    return coef, offset
+
+
 def _f(x: float) -> str:
     return repr(float(x))
 
@@ -96,7 +141,7 @@ def _vec(v) -> str:
 
 def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.0),
                payload_g: float = 0.0, rod_disk: int | None = None,
-               rod_k_N_per_mm: float = 0.0, foam: bool = False) -> str:
+               rod_k_N_per_mm: float = 0.0, foam: bool = False, cables: str = "spatial") -> str:
     """The MJCF (a string) of the robot with ``payload_g`` g at its tip.
 
     gravity_dir: unit direction of gravity in the base frame (the scene's ``gravity``).
@@ -106,7 +151,12 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
     contact window), its control ``n . c``, its force clamped to pushes (``>= 0``).
     foam: one push-only actuator per disk top face (``foam1..n``, site ``top1..n``) whose
     direction, gain and bias the plant sets each period (the foam's linearised penalty).
+    cables: "spatial" (tendons through the disk-face sites, the exact chords: the viewer's
+    file) or "fixed" (joint-space tendons whose coefficients and offsets the plant sets
+    from :func:`cable_linearisation_m`, the same forces to first order, a third the cost).
     """
+    if cables not in ("spatial", "fixed"):
+        raise ValueError(f"cables must be 'spatial' or 'fixed', got {cables!r}")
     n, gap, disk, r = robot.n_disks, robot.gap_mm * MM, robot.disk_mm * MM, robot.r_mm * MM
     kj = robot.k_joint_Nmm_per_rad * MM  # N m/rad
     ks = stop_stiffness_Nmm_per_rad(robot) * MM
@@ -131,7 +181,8 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
            f'<geom contype="0" conaffinity="0" rgba="0.8 0.8 0.75 1"/>'
            f'<site size="{_f(0.25 * MM)}"/></default>',
            '  <worldbody>']
-    out += [f'    <site name="c{i}_base" pos="{_vec(h)}"/>' for i, h in enumerate(holes)]
+    if cables == "spatial":
+        out += [f'    <site name="c{i}_base" pos="{_vec(h)}"/>' for i, h in enumerate(holes)]
     out.append('    <site name="origin" pos="0 0 0"/>')
     indent = "    "
     z_bottom, z_top = 0.5 * gap, 0.5 * gap + disk
@@ -145,7 +196,7 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
                    f'diaginertia="{_vec((i_xx, i_xx, i_zz))}"/>')
         out.append(f'{indent}<geom type="cylinder" size="{_f(rad)} {_f(0.5 * disk)}" '
                    f'pos="0 0 {_f(0.5 * (z_bottom + z_top))}" mass="0"/>')
-        for face, z in (("lo", z_bottom), ("hi", z_top)):
+        for face, z in (("lo", z_bottom), ("hi", z_top)) if cables == "spatial" else ():
             out += [f'{indent}<site name="c{i}_{j}{face}" pos="{_vec(h + (0, 0, z))}"/>'
                     for i, h in enumerate(holes)]
         if foam:
@@ -160,6 +211,11 @@ def build_mjcf(robot: NylonParams, dyn: DynamicParams, gravity_dir=(0.0, 1.0, 0.
     out.append("  </worldbody>")
     out.append("  <tendon>")
     for i in range(4):
+        if cables == "fixed":  # unit coefficients until the plant's first linearisation
+            out.append(f'    <fixed name="cable{i + 1}" frictionloss="{_f(dyn.friction_N)}">'
+                       + "".join(f'<joint joint="j{j}" coef="1"/>' for j in range(n))
+                       + "</fixed>")
+            continue
         sites = [f"c{i}_base"] + [f"c{i}_{j}{face}" for j in range(n) for face in ("lo", "hi")]
         out.append(f'    <spatial name="cable{i + 1}" frictionloss="{_f(dyn.friction_N)}">'
                    + "".join(f'<site site="{s}"/>' for s in sites) + "</spatial>")

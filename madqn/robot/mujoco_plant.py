@@ -23,7 +23,14 @@ from madqn.kernels import libm
 from madqn.plant import Plant, PlantState
 from madqn.robot.chain import Chain, _foam_pen, motor_pulls
 from madqn.robot.effects import ActuationDelay, Backlash, EffectsConfig, Tracker
-from madqn.robot.mujoco_model import MM, DynamicParams, build_mjcf, cable_ctrl_m
+from madqn.robot.mujoco_model import (
+    MM,
+    DynamicParams,
+    build_mjcf,
+    cable_ctrl_m,
+    cable_linearisation_m,
+    hole_offsets_mm,
+)
 from madqn.robot.scene import RodObstacle
 from madqn.robot.twin import NylonParams, SceneParams, SolverParams, TwinPlant, twin_params
 
@@ -75,7 +82,17 @@ class MujocoPlant(Plant):
                                    rod_disk=robot.n_disks // 2 if held else None,
                                    rod_k_N_per_mm=scene.rod_k_N_per_mm,
                                    foam=scene.scene == "foam")
-        self.model = mujoco.MjModel.from_xml_string(self.mjcf_xml)
+        # the model run: the same robot with the cables as joint-space tendons linearised
+        # every cable_update_substeps substeps (docs/models.md, "Numerics")
+        self.model = mujoco.MjModel.from_xml_string(
+            build_mjcf(robot, self.dynamic, scene.gravity, self.payload_g,
+                       rod_disk=robot.n_disks // 2 if held else None,
+                       rod_k_N_per_mm=scene.rod_k_N_per_mm, foam=scene.scene == "foam",
+                       cables="fixed"))
+        self._rho_mm = hole_offsets_mm(robot)
+        self._wrap = np.array([self.model.tendon_adr[i] + np.arange(self.n_disks)
+                               for i in range(4)])
+        self._cable_ctrl = np.zeros(4)  # the spatial cables' controls, m
         self.data = mujoco.MjData(self.model)
         n_sub = solver.dt_s / self.dynamic.timestep_s
         if abs(n_sub - round(n_sub)) > 1e-9 * n_sub:
@@ -118,7 +135,7 @@ class MujocoPlant(Plant):
         self._rest_chain.reset()
         self._rest_chain.solve(motor_pulls(np.zeros(2)), self._weights, self._foam)
         d.qpos[:self.n_disks] = self._rest_chain.theta
-        d.ctrl[:4] = cable_ctrl_m(self.params, motor_pulls(np.zeros(2)))
+        self.set_cables(cable_ctrl_m(self.params, motor_pulls(np.zeros(2))))
         mujoco.mj_kinematics(m, d)
         if self._hook >= 0:  # the string hangs along gravity: undo the tip's rotation
             quat = np.empty(4)
@@ -195,12 +212,35 @@ class MujocoPlant(Plant):
         self.model.tendon_frictionloss[:4] = self.dynamic.friction_N + np.maximum(tension,
                                                                                   0.0) * loss
 
+    def set_cables(self, ctrl_m: np.ndarray) -> None:
+        """Set the cables' controls (4,) m (:func:`cable_ctrl_m`) and linearise their
+        lengths about the joint angles now: the fixed tendons' coefficients are the
+        chords' slopes, the controls less the offsets, so each cable's tension and its
+        joint torques are the spatial tendon's, exactly at these angles."""
+        self._cable_ctrl = np.asarray(ctrl_m, dtype=float)
+        coef, offset = cable_linearisation_m(self.params, self._rho_mm,
+                                             self.data.qpos[:self.n_disks])
+        self.model.wrap_prm[self._wrap] = coef
+        self.data.ctrl[:4] = self._cable_ctrl - offset
+
+    def advance(self, n_steps: int) -> None:
+        """Integrate ``n_steps`` substeps at the current cable controls, relinearising the
+        cables every ``cable_update_substeps`` (counted from this call)."""
+        every = int(self.dynamic.cable_update_substeps)
+        done = 0
+        while done < n_steps:
+            if done > 0:
+                self.set_cables(self._cable_ctrl)
+            chunk = min(every, n_steps - done)
+            mujoco.mj_step(self.model, self.data, nstep=chunk)
+            done += chunk
+
     def _run(self, q_mm: np.ndarray, n_steps: int) -> np.ndarray:
         """Hold the motors at the backlash's output for ``q_mm`` for ``n_steps`` substeps."""
         q_act = self.backlash(q_mm)
         if n_steps > 0:
-            self.data.ctrl[:4] = cable_ctrl_m(self.params, motor_pulls(q_act))
-            mujoco.mj_step(self.model, self.data, nstep=n_steps)
+            self.set_cables(cable_ctrl_m(self.params, motor_pulls(q_act)))
+            self.advance(n_steps)
         return q_act
 
     def _solve(self, q_mm: np.ndarray) -> PlantState:

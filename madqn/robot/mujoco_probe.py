@@ -76,10 +76,13 @@ def step_response(q_step_mm=(1.0, 0.0), payload_g: float = 30.0, duration_s: flo
     twin.reset(seed=0)
     final = twin.step(np.asarray(q_step_mm, dtype=float)).true_tip_mm
     n = int(round(duration_s / plant.dynamic.timestep_s))
-    plant.data.ctrl[:4] = cable_ctrl_m(plant.params, motor_pulls(np.asarray(q_step_mm, float)))
+    ctrl = cable_ctrl_m(plant.params, motor_pulls(np.asarray(q_step_mm, float)))
+    plant.set_cables(ctrl)
     tip = np.empty((n + 1, 3))
     tip[0] = start
     for k in range(1, n + 1):
+        if (k - 1) % plant.dynamic.cable_update_substeps == 0 and k > 1:
+            plant.set_cables(ctrl)  # the plant's own schedule (MujocoPlant.advance)
         mujoco.mj_step(plant.model, plant.data)
         tip[k] = plant.data.site_xpos[plant._tip] / MM
     t = np.arange(n + 1) * plant.dynamic.timestep_s
