@@ -30,8 +30,9 @@ CASES = {
 }
 
 
-def median_step_us(name: str, params: dict, n_steps: int = 2000) -> float:
-    """Median wall time in microseconds of ``Plant.step`` on a slow circle in cable space."""
+def median_step_us(name: str, params: dict, n_steps: int = 2000) -> tuple[float, float]:
+    """Median wall and process-CPU time in microseconds of ``Plant.step`` on a slow circle
+    in cable space (the CPU time is the honest measure on a shared machine)."""
     plant = make_plant(name, **params)
     plant.reset(seed=0)
     scale = plant.q_limit_mm * 0.6
@@ -39,13 +40,13 @@ def median_step_us(name: str, params: dict, n_steps: int = 2000) -> float:
     q_path = scale * np.stack([np.cos(ks / 80.0), np.sin(ks / 80.0)], axis=1)
     for k in range(200):  # warm up: compile, reach the circle
         plant.step(np.clip(q_path[k] - plant.q_mm, -0.2, 0.2))
-    times = np.empty(n_steps)
+    wall, cpu = np.empty(n_steps), np.empty(n_steps)
     for i, k in enumerate(range(200, 200 + n_steps)):
         dq = np.clip(q_path[k] - plant.q_mm, -0.2, 0.2)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         plant.step(dq)
-        times[i] = time.perf_counter() - t0
-    return float(np.median(times) * 1e6)
+        cpu[i], wall[i] = time.process_time() - c0, time.perf_counter() - t0
+    return float(np.median(wall) * 1e6), float(np.median(cpu) * 1e6)
 
 
 # the dynamic twin beside the twin: the defaults and the prior's corners (conf/consistent:
@@ -66,17 +67,20 @@ DYNAMIC_ONLY = ("payload_rigid",)  # names the twin does not take
 
 def main() -> None:
     torch.set_num_threads(1)
-    results = {label: median_step_us(name, params) for label, (name, params) in CASES.items()}
+    results = {label: median_step_us(name, params)[0]
+               for label, (name, params) in CASES.items()}
     print(f"{'plant':<15} {'median step (us)':>17} {'x cc':>8}")
     for label, us in results.items():
         print(f"{label:<15} {us:17.1f} {us / results['cc']:8.1f}")
-    print(f"\n{'case':<24} {'twin step (us)':>15} {'mujoco period (us)':>19} "
-          f"{'us/substep':>11} {'x twin':>7}")
+    print(f"\n{'case':<24} {'twin step':>10} {'mujoco period':>14} {'us/substep':>11} "
+          f"{'x twin':>7}   (us; wall, then CPU)")
     for label, params in DYNAMIC_CASES.items():
         twin = median_step_us("twin", {k: v for k, v in params.items() if k not in DYNAMIC_ONLY})
         dyn = median_step_us("mujoco", params, n_steps=400)
         n_sub = make_plant("mujoco", **params).n_substeps
-        print(f"{label:<24} {twin:15.1f} {dyn:19.1f} {dyn / n_sub:11.1f} {dyn / twin:7.1f}")
+        for clock, tw, dy in (("wall", twin[0], dyn[0]), ("cpu", twin[1], dyn[1])):
+            print(f"{label + ' ' + clock:<24} {tw:10.1f} {dy:14.1f} {dy / n_sub:11.1f} "
+                  f"{dy / tw:7.1f}")
 
 
 if __name__ == "__main__":

@@ -14,8 +14,9 @@ Forces reproduced exactly as the twin's energy defines them:
 * soft stops ``k_s max(|theta| - theta_s, 0)``: two affine actuators per joint whose force
   is clamped to one sign (``k_s = 20 mean(k_j)``, the chain's ``k_stop_factor``); MuJoCo's
   joint limits are constraints with their own impedance, so they are not used;
-* cables that only pull: a position actuator on each tendon, ``kp = k_c``, force clamped to
-  ``<= 0`` (a tension), its control the rest length less the motor pull and the
+* cables that only pull (spatial tendons, or joint-space ones linearised about the pose
+  now, :func:`cable_linearisation_m`): a position actuator on each tendon, ``kp = k_c``,
+  force clamped to ``<= 0`` (a tension), its control the rest length less the motor pull and the
   pretension stretch, so the tension is ``k_c max(e, 0)`` with the chain's stretch ``e``;
 * the weights at the points where the twin applies them: each disk's mass centred on its
   top face, the payload at the tip (rigid) or hung from it on a string (a ball joint).

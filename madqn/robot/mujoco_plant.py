@@ -2,7 +2,8 @@
 
 Each control period the guarded command passes the twin's actuation delay and backlash
 (madqn.robot.effects, reused), becomes four motor pulls (cable-actuator controls) and
-MuJoCo integrates the period in substeps (``mj_step(model, data, nstep)``); the tracker
+MuJoCo integrates the period in substeps (``mj_step(model, data, nstep)``, the cables
+relinearised every ``cable_update_substeps``: see :meth:`MujocoPlant.set_cables`); the tracker
 (reused) then measures the tip. A fractional loop latency is a command that switches at
 its time within the period (the older command for the first fraction, then the newer),
 not the period-averaged pull the statics use. Dry friction: each cable's ``frictionloss``
@@ -45,7 +46,9 @@ class MujocoPlant(Plant):
     same values by flat name (``make_plant("mujoco", payload_g=30, string_mm=40, ...)``).
     The scene: free space, the foam, or the rod (force-controlled, the default, or
     position-held), each as the twin defines it.
-    ``mjcf_xml`` is the generated model (save it and open it in MuJoCo's viewer).
+    ``mjcf_xml`` is the generated model with the cables as spatial tendons (save it and
+    open it in MuJoCo's viewer); ``model`` is the one run, the same robot with the cables
+    as joint-space tendons linearised about the current pose (the same forces there).
     """
 
     name = "mujoco"
