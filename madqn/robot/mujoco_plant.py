@@ -2,7 +2,8 @@
 
 Each control period the guarded command passes the twin's actuation delay and backlash
 (madqn.robot.effects, reused), becomes four motor pulls (cable-actuator controls) and
-MuJoCo integrates the period in substeps (``mj_step(model, data, nstep)``); the tracker
+MuJoCo integrates the period in substeps (``mj_step(model, data, nstep)``, the cables
+relinearised every ``cable_update_substeps``: see :meth:`MujocoPlant.set_cables`); the tracker
 (reused) then measures the tip. A fractional loop latency is a command that switches at
 its time within the period (the older command for the first fraction, then the newer),
 not the period-averaged pull the statics use. Dry friction: each cable's ``frictionloss``
@@ -23,7 +24,14 @@ from madqn.kernels import libm
 from madqn.plant import Plant, PlantState
 from madqn.robot.chain import Chain, _foam_pen, motor_pulls
 from madqn.robot.effects import ActuationDelay, Backlash, EffectsConfig, Tracker
-from madqn.robot.mujoco_model import MM, DynamicParams, build_mjcf, cable_ctrl_m
+from madqn.robot.mujoco_model import (
+    MM,
+    DynamicParams,
+    build_mjcf,
+    cable_ctrl_m,
+    cable_linearisation_m,
+    hole_offsets_mm,
+)
 from madqn.robot.scene import RodObstacle
 from madqn.robot.twin import NylonParams, SceneParams, SolverParams, TwinPlant, twin_params
 
@@ -38,7 +46,9 @@ class MujocoPlant(Plant):
     same values by flat name (``make_plant("mujoco", payload_g=30, string_mm=40, ...)``).
     The scene: free space, the foam, or the rod (force-controlled, the default, or
     position-held), each as the twin defines it.
-    ``mjcf_xml`` is the generated model (save it and open it in MuJoCo's viewer).
+    ``mjcf_xml`` is the generated model with the cables as spatial tendons (save it and
+    open it in MuJoCo's viewer); ``model`` is the one run, the same robot with the cables
+    as joint-space tendons linearised about the current pose (the same forces there).
     """
 
     name = "mujoco"
@@ -75,7 +85,17 @@ class MujocoPlant(Plant):
                                    rod_disk=robot.n_disks // 2 if held else None,
                                    rod_k_N_per_mm=scene.rod_k_N_per_mm,
                                    foam=scene.scene == "foam")
-        self.model = mujoco.MjModel.from_xml_string(self.mjcf_xml)
+        # the model run: the same robot with the cables as joint-space tendons linearised
+        # every cable_update_substeps substeps (docs/models.md, "Numerics")
+        self.model = mujoco.MjModel.from_xml_string(
+            build_mjcf(robot, self.dynamic, scene.gravity, self.payload_g,
+                       rod_disk=robot.n_disks // 2 if held else None,
+                       rod_k_N_per_mm=scene.rod_k_N_per_mm, foam=scene.scene == "foam",
+                       cables="fixed"))
+        self._rho_mm = hole_offsets_mm(robot)
+        self._wrap = np.array([self.model.tendon_adr[i] + np.arange(self.n_disks)
+                               for i in range(4)])
+        self._cable_ctrl = np.zeros(4)  # the spatial cables' controls, m
         self.data = mujoco.MjData(self.model)
         n_sub = solver.dt_s / self.dynamic.timestep_s
         if abs(n_sub - round(n_sub)) > 1e-9 * n_sub:
@@ -118,7 +138,7 @@ class MujocoPlant(Plant):
         self._rest_chain.reset()
         self._rest_chain.solve(motor_pulls(np.zeros(2)), self._weights, self._foam)
         d.qpos[:self.n_disks] = self._rest_chain.theta
-        d.ctrl[:4] = cable_ctrl_m(self.params, motor_pulls(np.zeros(2)))
+        self.set_cables(cable_ctrl_m(self.params, motor_pulls(np.zeros(2))))
         mujoco.mj_kinematics(m, d)
         if self._hook >= 0:  # the string hangs along gravity: undo the tip's rotation
             quat = np.empty(4)
@@ -195,12 +215,35 @@ class MujocoPlant(Plant):
         self.model.tendon_frictionloss[:4] = self.dynamic.friction_N + np.maximum(tension,
                                                                                   0.0) * loss
 
+    def set_cables(self, ctrl_m: np.ndarray) -> None:
+        """Set the cables' controls (4,) m (:func:`cable_ctrl_m`) and linearise their
+        lengths about the joint angles now: the fixed tendons' coefficients are the
+        chords' slopes, the controls less the offsets, so each cable's tension and its
+        joint torques are the spatial tendon's, exactly at these angles."""
+        self._cable_ctrl = np.asarray(ctrl_m, dtype=float)
+        coef, offset = cable_linearisation_m(self.params, self._rho_mm,
+                                             self.data.qpos[:self.n_disks])
+        self.model.wrap_prm[self._wrap] = coef
+        self.data.ctrl[:4] = self._cable_ctrl - offset
+
+    def advance(self, n_steps: int) -> None:
+        """Integrate ``n_steps`` substeps at the current cable controls, relinearising the
+        cables every ``cable_update_substeps`` (counted from this call)."""
+        every = int(self.dynamic.cable_update_substeps)
+        done = 0
+        while done < n_steps:
+            if done > 0:
+                self.set_cables(self._cable_ctrl)
+            chunk = min(every, n_steps - done)
+            mujoco.mj_step(self.model, self.data, nstep=chunk)
+            done += chunk
+
     def _run(self, q_mm: np.ndarray, n_steps: int) -> np.ndarray:
         """Hold the motors at the backlash's output for ``q_mm`` for ``n_steps`` substeps."""
         q_act = self.backlash(q_mm)
         if n_steps > 0:
-            self.data.ctrl[:4] = cable_ctrl_m(self.params, motor_pulls(q_act))
-            mujoco.mj_step(self.model, self.data, nstep=n_steps)
+            self.set_cables(cable_ctrl_m(self.params, motor_pulls(q_act)))
+            self.advance(n_steps)
         return q_act
 
     def _solve(self, q_mm: np.ndarray) -> PlantState:
