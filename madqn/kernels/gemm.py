@@ -29,6 +29,8 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from madqn.kernels import tile
+
 ROWS = 4  # output rows per block
 
 
@@ -92,9 +94,10 @@ def _fma_block(o0, o1, o2, o3, xa, xb, xc, xd, w, k1, n_out):
 
 
 @njit(cache=True)
-def _chains(o, x, w):
+def chains_by_rows(o, x, w):
     """``o[r, j] = chain over k of fma(x[r, k], w[k, j], .)`` from 0, for every row ``r``:
-    o ``(R, J)``, x ``(R, K)``, w ``(K, J)`` float32 (views; rows contiguous)."""
+    o ``(R, J)``, x ``(R, K)``, w ``(K, J)`` float32 (views; rows contiguous). Four rows
+    at a time; the edge of :func:`_chains` and its bit-for-bit reference."""
     rows, n_red, n_out = x.shape[0], x.shape[1], o.shape[1]
     o[:] = 0
     r = 0
@@ -106,6 +109,15 @@ def _chains(o, x, w):
         r += ROWS
     for rr in range(r, rows):  # leftover rows: the same chain, one row at a time
         _fma_rows(o[rr], x[rr], w, 0, n_red, n_out)
+
+
+@njit(cache=True)
+def _chains(o, x, w):
+    """:func:`chains_by_rows`'s outputs, bit for bit, by register tiles
+    (:func:`madqn.kernels.tile.chains`); the last ``< V`` columns by rows."""
+    j = tile.chains(o, x, w)
+    if j < o.shape[1]:
+        chains_by_rows(o[:, j:], x, w[:, j:])
 
 
 @njit(cache=True)
