@@ -13,8 +13,9 @@ A lower bound on the FLOP a run's learner updates must do, from the cached stage
 
 The floor is that FLOP over ``cores`` x a one-core rate measured in the same run:
 ``sgemm_gflops`` (a 1024^3 fp32 matmul, one thread, sustained for a second) and, where
-gcc is present, ``fma_peak_gflops`` (``benchmarks/fma_peak.c``: independent 8-wide FMAs,
-nothing loaded; no matmul on this core can run faster). The updates alone cannot take
+gcc is present, ``fma_peak_gflops`` (``benchmarks/fma_peak.c``: independent FMAs at the
+host's widest vector, 16-wide with AVX-512, reported as ``fma_width``; nothing loaded; no
+matmul on this core can run faster). The updates alone cannot take
 less than ``floor_s``, whatever else a stage does.
 Usage: python benchmarks/update_floor.py [--cache .cache] [--budget-s 300] [--cores N] [--json]
 """
@@ -92,17 +93,26 @@ def count(entries: dict[str, Path]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def fma_peak_gflops(seconds: float = 1.0) -> float | None:
-    """One core's FMA peak from ``fma_peak.c``, or None without gcc."""
+def fma_peak(seconds: float = 1.0) -> tuple[float, int] | None:
+    """One core's FMA peak from ``fma_peak.c`` at the host's widest vector (``-march=native``:
+    16-wide with AVX-512, else 8-wide): ``(GFLOP/s, floats per vector)``, or None without
+    gcc."""
     gcc = shutil.which("gcc")
     if gcc is None:
         return None
     with tempfile.TemporaryDirectory() as tmp:
         exe = os.path.join(tmp, "fma_peak")
-        subprocess.run([gcc, "-O2", "-mavx2", "-mfma", str(HERE / "fma_peak.c"), "-o", exe],
+        subprocess.run([gcc, "-O2", "-march=native", str(HERE / "fma_peak.c"), "-o", exe],
                        check=True)
         out = subprocess.run([exe, str(seconds)], check=True, capture_output=True, text=True)
-    return float(out.stdout.split()[0])
+    gflops, _, width = out.stdout.split()
+    return float(gflops), int(width)
+
+
+def fma_peak_gflops(seconds: float = 1.0) -> float | None:
+    """:func:`fma_peak`'s GFLOP/s alone, or None without gcc."""
+    peak = fma_peak(seconds)
+    return None if peak is None else peak[0]
 
 
 def main() -> None:
@@ -117,11 +127,12 @@ def main() -> None:
         raise SystemExit(f"no stage results under {args.cache}: run `make figures` first")
     table = count(entries)
     tflop = float(table["tflop"].sum())
-    rates = {"sgemm_gflops": sgemm_gflops(), "fma_peak_gflops": fma_peak_gflops()}
+    peak = fma_peak()
+    rates = {"sgemm_gflops": sgemm_gflops(), "fma_peak_gflops": peak and peak[0]}
     floors = {k: tflop * 1e3 / (args.cores * v) for k, v in rates.items() if v is not None}
     result = {"tflop": tflop, "learner_updates": int(table["learner_updates"].sum()),
               "steps": int(table["steps"].sum()), "cores": args.cores,
-              "budget_s": args.budget_s, **rates,
+              "budget_s": args.budget_s, "fma_width": peak and peak[1], **rates,
               **{k.replace("_gflops", "_floor_s"): v for k, v in floors.items()}}
     if args.json:
         print(json.dumps(result))

@@ -27,18 +27,18 @@ MR = 8 if V == 16 else 6  # rows of outputs per tile
 NV = 2  # vectors of outputs per tile row (NR = NV * V columns)
 
 
-def _make_tile(mr: int, nv: int):
-    """An intrinsic ``tile(o, x, w, ldo, ldx, ldw, k1)`` over raw float32 addresses:
+def _make_tile(mr: int, nv: int, masked: bool = False):
+    """An intrinsic ``tile(o, x, w, ldo, ldx, ldw, k1, nc)`` over raw float32 addresses:
     ``o[r, c] = chain over 0 <= k < k1 of fma(x[r, k], w[k, c], .)`` from +0 for
-    ``r < mr``, ``c < nv * V``; leading dimensions in elements."""
+    ``r < mr``, ``c < nv * V`` (``c < nc <= V`` if ``masked``: masked loads and stores,
+    the other lanes neither read nor written); leading dimensions in elements."""
 
     @intrinsic
-    def tile(typingctx, o_p, x_p, w_p, ldo, ldx, ldw, k1):
-        sig = types.void(types.intp, types.intp, types.intp, types.intp, types.intp,
-                         types.intp, types.intp)
+    def tile(typingctx, o_p, x_p, w_p, ldo, ldx, ldw, k1, nc):
+        sig = types.void(*[types.intp] * 8)
 
         def codegen(context, builder, signature, args):
-            o_i, x_i, w_i, ldo_, ldx_, ldw_, k1_ = args
+            o_i, x_i, w_i, ldo_, ldx_, ldw_, k1_, nc_ = args
             f32, i64, i32 = ir.FloatType(), ir.IntType(64), ir.IntType(32)
             vt = ir.VectorType(f32, V)
             name = f"llvm.fma.v{V}f32"  # llvmlite's declare_intrinsic names scalars only
@@ -49,6 +49,21 @@ def _make_tile(mr: int, nv: int):
             w = builder.inttoptr(w_i, f32.as_pointer())
             zero = ir.Constant(vt, None)
             splat = ir.Constant(ir.VectorType(i32, V), [0] * V)
+            if masked:
+                lanes = ir.Constant(ir.VectorType(i64, V), list(range(V)))
+                ncv = builder.shuffle_vector(builder.insert_element(
+                    ir.Constant(ir.VectorType(i64, V), ir.Undefined), nc_, ir.Constant(i32, 0)),
+                    ir.Constant(ir.VectorType(i64, V), ir.Undefined), splat)
+                mask = builder.icmp_unsigned("<", lanes, ncv)
+                mty = ir.VectorType(ir.IntType(1), V)
+                ptr = ir.PointerType()
+                mload = builder.module.globals.get(f"llvm.masked.load.v{V}f32.p0") or ir.Function(
+                    builder.module, ir.FunctionType(vt, [ptr, i32, mty, vt]),
+                    f"llvm.masked.load.v{V}f32.p0")
+                mstore = builder.module.globals.get(f"llvm.masked.store.v{V}f32.p0") or \
+                    ir.Function(builder.module, ir.FunctionType(ir.VoidType(), [vt, ptr, i32, mty]),
+                                f"llvm.masked.store.v{V}f32.p0")
+                align4 = ir.Constant(i32, 4)
             pre = builder.block
             loop = builder.append_basic_block("tile.k")
             done = builder.append_basic_block("tile.done")
@@ -58,8 +73,11 @@ def _make_tile(mr: int, nv: int):
             k.add_incoming(ir.Constant(i64, 0), pre)
             acc = [[builder.phi(vt) for _ in range(nv)] for _ in range(mr)]
             wrow = builder.gep(w, [builder.mul(k, ldw_)])
-            wv = [builder.load(builder.bitcast(builder.gep(wrow, [ir.Constant(i64, c * V)]),
-                                               vt.as_pointer()), align=4) for c in range(nv)]
+            if masked:
+                wv = [builder.call(mload, [builder.bitcast(wrow, ptr), align4, mask, zero])]
+            else:
+                wv = [builder.load(builder.bitcast(builder.gep(wrow, [ir.Constant(i64, c * V)]),
+                                                   vt.as_pointer()), align=4) for c in range(nv)]
             new = []
             for r in range(mr):
                 xs = builder.load(builder.gep(x, [builder.add(
@@ -84,7 +102,10 @@ def _make_tile(mr: int, nv: int):
                     res[r][c].add_incoming(zero, pre)
                     res[r][c].add_incoming(new[r][c], tail)
                     dst = builder.gep(orow, [ir.Constant(i64, c * V)])
-                    builder.store(res[r][c], builder.bitcast(dst, vt.as_pointer()), align=4)
+                    if masked:
+                        builder.call(mstore, [res[r][c], builder.bitcast(dst, ptr), align4, mask])
+                    else:
+                        builder.store(res[r][c], builder.bitcast(dst, vt.as_pointer()), align=4)
             return context.get_dummy_value()
 
         return sig, codegen
@@ -96,6 +117,8 @@ _full = _make_tile(MR, NV)  # the main tile
 _row = _make_tile(1, NV)  # leftover rows
 _col = _make_tile(MR, 1)  # leftover full vectors of columns
 _one = _make_tile(1, 1)  # leftover rows x leftover vectors
+_col_m = _make_tile(MR, 1, True)  # the last < V columns
+_one_m = _make_tile(1, 1, True)
 
 
 @njit(cache=True)
@@ -114,19 +137,29 @@ def chains(o, x, w):
     while j + nr <= n_out:
         r = 0
         while r + MR <= rows:
-            _full(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red)
+            _full(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red, V)
             r += MR
         while r < rows:
-            _row(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red)
+            _row(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red, V)
             r += 1
         j += nr
     while j + V <= n_out:
         r = 0
         while r + MR <= rows:
-            _col(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red)
+            _col(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red, V)
             r += MR
         while r < rows:
-            _one(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red)
+            _one(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red, V)
             r += 1
         j += V
-    return j
+    if j < n_out:
+        r = 0
+        while r + MR <= rows:
+            _col_m(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red,
+                   n_out - j)
+            r += MR
+        while r < rows:
+            _one_m(op + 4 * (r * ldo + j), xp + 4 * r * ldx, wp + 4 * j, ldo, ldx, ldw, n_red,
+                   n_out - j)
+            r += 1
+    return n_out
