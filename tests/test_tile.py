@@ -77,3 +77,27 @@ def test_stacked_kernels_give_the_row_kernels_bits():
         gemm.chains_by_rows(gi, dz[i], np.ascontiguousarray(w.T))
         gi[x[i] <= 0] = 0
         assert np.array_equal(d_in[i].view(np.uint32), gi.view(np.uint32))
+
+
+@pytest.mark.parametrize("width, masked", [(8, False), (8, True), (16, False), (16, True)])
+def test_a_tile_gives_the_same_bits_at_either_vector_width(width, masked):
+    """An AVX2-width (8) and an AVX-512-width (16) tile, 6 rows x 2 vectors, compute the
+    fmaf chain: the host's width moves no bit."""
+    from numba import njit
+
+    kernel = tile.make_tile(6, 1 if masked else 2, masked, width)
+    n_out = 5 if masked else 2 * width
+
+    @njit
+    def run(o, x, w, nc):
+        kernel(o.ctypes.data, x.ctypes.data, w.ctypes.data, o.shape[1], x.shape[1],
+               w.shape[1], x.shape[1], nc)
+
+    rng = np.random.default_rng(width + masked)
+    x = rng.standard_normal((6, 7)).astype(np.float32)
+    w = rng.standard_normal((7, n_out)).astype(np.float32)
+    o = np.full((6, n_out), np.nan, np.float32)
+    run(o, x, w, n_out)
+    for r in range(6):
+        for j in range(n_out):
+            assert o[r, j].tobytes() == _chain(zip(x[r], w[:, j], strict=True)).tobytes()

@@ -27,11 +27,12 @@ MR = 8 if V == 16 else 6  # rows of outputs per tile
 NV = 2  # vectors of outputs per tile row (NR = NV * V columns)
 
 
-def _make_tile(mr: int, nv: int, masked: bool = False):
+def make_tile(mr: int, nv: int, masked: bool = False, V: int = V):  # noqa: N803
     """An intrinsic ``tile(o, x, w, ldo, ldx, ldw, k1, nc)`` over raw float32 addresses:
     ``o[r, c] = chain over 0 <= k < k1 of fma(x[r, k], w[k, c], .)`` from +0 for
     ``r < mr``, ``c < nv * V`` (``c < nc <= V`` if ``masked``: masked loads and stores,
-    the other lanes neither read nor written); leading dimensions in elements."""
+    the other lanes neither read nor written); leading dimensions in elements. ``V``: lanes
+    per vector (the host's by default; another width gives the same bits, slower)."""
 
     @intrinsic
     def tile(typingctx, o_p, x_p, w_p, ldo, ldx, ldw, k1, nc):
@@ -113,12 +114,12 @@ def _make_tile(mr: int, nv: int, masked: bool = False):
     return tile
 
 
-_full = _make_tile(MR, NV)  # the main tile
-_row = _make_tile(1, NV)  # leftover rows
-_col = _make_tile(MR, 1)  # leftover full vectors of columns
-_one = _make_tile(1, 1)  # leftover rows x leftover vectors
-_col_m = _make_tile(MR, 1, True)  # the last < V columns
-_one_m = _make_tile(1, 1, True)
+_full = make_tile(MR, NV)  # the main tile
+_row = make_tile(1, NV)  # leftover rows
+_col = make_tile(MR, 1)  # leftover full vectors of columns
+_one = make_tile(1, 1)  # leftover rows x leftover vectors
+_col_m = make_tile(MR, 1, True)  # the last < V columns
+_one_m = make_tile(1, 1, True)
 
 
 @njit(cache=True)
