@@ -13,14 +13,14 @@ through :func:`fma32`, one rounding per step:
 * input gradient, ``dx[r, k] = sum_j dz[r, j] W[k, j]``: start at 0, ``j = 0, 1, ...``,
   then zero where the layer's input ``x[r, k] <= 0`` (aten's ``threshold_backward``).
 
-Register blocking: four rows of outputs at a time, so one weight load serves four outputs,
-and four steps of each reduction per pass over the outputs (``fma(x3, w3, fma(x2, w2,
-fma(x1, w1, fma(x0, w0, acc))))``), so an output is loaded and stored once per four FMAs;
-leftover rows and steps take the same chain one at a time. The blocking changes no
-output's order. numba compiles
-these without fastmath (no contraction, no reassociation); ``llvm.fma`` is the FMA
-instruction on x86-64-v3 and a correctly rounded ``fmaf`` call below it, so the bits are
-the same at every vector width and on every x86-64 host.
+Register tiles (:mod:`madqn.kernels.tile`): an ``MR x NR`` tile of outputs stays in vector
+registers while the reduction runs over ``k`` in index order (BLIS's micro-kernel), the
+tile chosen at import by the host's vector width; edges take smaller and masked tiles.
+:func:`chains_by_rows`, four rows at a time and four steps per pass, is the kernel before
+tiling, kept as the tiles' bit-for-bit reference. Neither changes any output's order.
+numba compiles these without fastmath (no contraction, no reassociation); ``llvm.fma`` is
+the FMA instruction on x86-64-v3 and a correctly rounded ``fmaf`` call below it, so the
+bits are the same at every vector width and on every x86-64 host.
 """
 
 from __future__ import annotations
