@@ -13,14 +13,14 @@ through :func:`fma32`, one rounding per step:
 * input gradient, ``dx[r, k] = sum_j dz[r, j] W[k, j]``: start at 0, ``j = 0, 1, ...``,
   then zero where the layer's input ``x[r, k] <= 0`` (aten's ``threshold_backward``).
 
-Register blocking: four rows of outputs at a time, so one weight load serves four outputs,
-and four steps of each reduction per pass over the outputs (``fma(x3, w3, fma(x2, w2,
-fma(x1, w1, fma(x0, w0, acc))))``), so an output is loaded and stored once per four FMAs;
-leftover rows and steps take the same chain one at a time. The blocking changes no
-output's order. numba compiles
-these without fastmath (no contraction, no reassociation); ``llvm.fma`` is the FMA
-instruction on x86-64-v3 and a correctly rounded ``fmaf`` call below it, so the bits are
-the same at every vector width and on every x86-64 host.
+Register tiles (:mod:`madqn.kernels.tile`): an ``MR x NR`` tile of outputs stays in vector
+registers while the reduction runs over ``k`` in index order (BLIS's micro-kernel), the
+tile chosen at import by the host's vector width; edges take smaller and masked tiles.
+:func:`chains_by_rows`, four rows at a time and four steps per pass, is the kernel before
+tiling, kept as the tiles' bit-for-bit reference. Neither changes any output's order.
+numba compiles these without fastmath (no contraction, no reassociation); ``llvm.fma`` is
+the FMA instruction on x86-64-v3 and a correctly rounded ``fmaf`` call below it, so the
+bits are the same at every vector width and on every x86-64 host.
 """
 
 from __future__ import annotations
@@ -28,6 +28,8 @@ from __future__ import annotations
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
+
+from madqn.kernels import tile
 
 ROWS = 4  # output rows per block
 
@@ -92,9 +94,10 @@ def _fma_block(o0, o1, o2, o3, xa, xb, xc, xd, w, k1, n_out):
 
 
 @njit(cache=True)
-def _chains(o, x, w):
+def chains_by_rows(o, x, w):
     """``o[r, j] = chain over k of fma(x[r, k], w[k, j], .)`` from 0, for every row ``r``:
-    o ``(R, J)``, x ``(R, K)``, w ``(K, J)`` float32 (views; rows contiguous)."""
+    o ``(R, J)``, x ``(R, K)``, w ``(K, J)`` float32 (views; rows contiguous). Four rows
+    at a time; the edge of :func:`_chains` and its bit-for-bit reference."""
     rows, n_red, n_out = x.shape[0], x.shape[1], o.shape[1]
     o[:] = 0
     r = 0
@@ -106,6 +109,15 @@ def _chains(o, x, w):
         r += ROWS
     for rr in range(r, rows):  # leftover rows: the same chain, one row at a time
         _fma_rows(o[rr], x[rr], w, 0, n_red, n_out)
+
+
+@njit(cache=True)
+def _chains(o, x, w):
+    """:func:`chains_by_rows`'s outputs, bit for bit, by register tiles
+    (:func:`madqn.kernels.tile.chains`); the last ``< V`` columns by rows."""
+    j = tile.chains(o, x, w)
+    if j < o.shape[1]:
+        chains_by_rows(o[:, j:], x, w[:, j:])
 
 
 @njit(cache=True)
