@@ -1,5 +1,6 @@
-"""madqn.kernels.libm and madqn.kernels.small: the C library's scalar results, element by
-element, whatever the shape; a 2x2 solve in written-out IEEE arithmetic."""
+"""madqn.kernels.libm and madqn.kernels.small: fdlibm's scalar results (cos, sin, exp,
+atan2) and the C library's (hypot), element by element, whatever the shape; a 2x2 solve in
+written-out IEEE arithmetic."""
 
 import ctypes
 import ctypes.util
@@ -8,22 +9,21 @@ import math
 import numpy as np
 import pytest
 
-from madqn.kernels import libm
+from madqn.kernels import fdlibm, libm
 from madqn.kernels.small import solve2
 
 C = ctypes.CDLL(ctypes.util.find_library("m"))
-for _name, _n in (("cos", 1), ("sin", 1), ("exp", 1), ("atan2", 2), ("hypot", 2)):
-    getattr(C, _name).restype = ctypes.c_double
-    getattr(C, _name).argtypes = [ctypes.c_double] * _n
+C.hypot.restype = ctypes.c_double
+C.hypot.argtypes = [ctypes.c_double] * 2
 
 RNG = np.random.default_rng(0)
 X = RNG.uniform(-7.0, 7.0, size=(3, 5, 7))  # 105 values: every SIMD width's tail
 Y = RNG.uniform(-7.0, 7.0, size=(3, 5, 7))
 
 
-@pytest.mark.parametrize("name, scalar", [("cos", C.cos), ("sin", C.sin),
-                                          ("exp", C.exp)])
-def test_unary_is_libm_per_element(name, scalar):
+@pytest.mark.parametrize("name, scalar", [("cos", fdlibm.cos), ("sin", fdlibm.sin),
+                                          ("exp", fdlibm.exp)])
+def test_unary_is_fdlibm_per_element(name, scalar):
     got = getattr(libm, name)(X)
     assert got.shape == X.shape and got.dtype == np.float64
     want = np.array([scalar(v) for v in X.ravel()]).reshape(X.shape)
@@ -41,8 +41,8 @@ def test_hypot_is_the_c_librarys_not_cpythons():
     assert all(libm.hypot(a, b) == C.hypot(a, b) for a, b in zip(x[:50], y[:50], strict=True))
 
 
-@pytest.mark.parametrize("name, scalar", [("arctan2", C.atan2), ("hypot", C.hypot)])
-def test_binary_is_libm_per_element_and_broadcasts(name, scalar):
+@pytest.mark.parametrize("name, scalar", [("arctan2", fdlibm.atan2), ("hypot", C.hypot)])
+def test_binary_is_scalar_per_element_and_broadcasts(name, scalar):
     got = getattr(libm, name)(X, Y)
     want = np.array([scalar(a, b) for a, b in zip(X.ravel(), Y.ravel(), strict=True)])
     assert got.tobytes() == want.reshape(X.shape).tobytes()
@@ -53,7 +53,7 @@ def test_binary_is_libm_per_element_and_broadcasts(name, scalar):
 def test_non_contiguous_input():
     view = X[:, ::2, 1::3]
     assert libm.cos(view).tobytes() == np.array(
-        [C.cos(v) for v in view.ravel()]).reshape(view.shape).tobytes()
+        [fdlibm.cos(v) for v in view.ravel()]).reshape(view.shape).tobytes()
 
 
 def test_norm3_order_and_shape():

@@ -1,6 +1,7 @@
 """The same per-seed bytes under the default CPU paths and every portable path this host
 can force (numpy's baseline ufuncs, numba's generic target, ATen's default kernels, MKL's
-SSE4.2 branch): a stage set run in subprocesses, its frames compared byte for byte.
+SSE4.2 branch, glibc's libm without its FMA variants): a stage set run in subprocesses,
+its frames compared byte for byte.
 
 The wall clock (``wall_s``) is the one column a host may change. Forcing paths on one
 host cannot stand in for another vendor's CPU (MKL's Intel and non-Intel branches ignore
@@ -31,8 +32,9 @@ FORCED = {
     "MKL_ENABLE_INSTRUCTIONS": "SSE4_2",
 }
 PATHS = {"default": {}, **{k: {k: v} for k, v in FORCED.items()}, "all": dict(FORCED)}
-# glibc's libm picks FMA variants of exp, log, sin, ... on CPUs that have FMA, and their
-# last bits differ from the plain ones; this turns them off (and AVX2/AVX-512 with them)
+# glibc's libm picks FMA variants of exp, log, sin, pow, ... on CPUs that have FMA, and
+# their last bits differ from the plain ones; this turns them off (and AVX2/AVX-512 with
+# them): the run's path calls none of them (madqn.kernels.fdlibm, IEEE sqrt, products)
 GLIBC = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX512F,-AVX2,-FMA"}
 ENVS = {**PATHS, "glibc_no_fma": GLIBC}
 
@@ -104,10 +106,8 @@ def test_the_dynamic_twin_writes_the_same_bytes_on_every_forced_path(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a known host dependence: without glibc's FMA variants "
-                   "of its libm the run's bytes differ, so the committed values hold on every "
-                   "x86-64 host with FMA (Intel since 2013, AMD since 2012), not on one without; "
-                   "the calls are not yet isolated (docs/pipeline.md, Same bits on every host)")
 def test_glibcs_libm_without_fma_writes_the_default_bytes(default_frames, tmp_path):
+    """sin, cos, exp and atan2 on the run's path are madqn.kernels.fdlibm's, the powers
+    products or IEEE sqrt, so glibc's choice of its libm variants by CPU changes no byte."""
     frames = _run("glibc_no_fma", tmp_path)
     assert [k for k in frames if frames[k] != default_frames[k]] == []

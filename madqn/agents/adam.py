@@ -26,6 +26,7 @@ file because numba's cache of a kernel only sees the file that defines it.)
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -162,7 +163,7 @@ def _skip_sqrt_below(beta2: float, eps: float) -> np.float32:
     """
     tiny = np.finfo(np.float32).tiny
     eps32 = np.float32(eps)
-    worst = float(np.sqrt(tiny)) * 1.01 / max(1.0 - beta2, 0.0) ** 0.5 if beta2 < 1 else np.inf
+    worst = float(np.sqrt(tiny)) * 1.01 / math.sqrt(max(1.0 - beta2, 0.0)) if beta2 < 1 else np.inf
     return np.float32(tiny) if eps32 > 0 and worst < float(np.spacing(eps32)) / 2 else np.float32(0)
 
 

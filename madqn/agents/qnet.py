@@ -18,6 +18,7 @@ learner ``k``'s gradient is computed from its own slice only, and stacking more 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -58,7 +59,7 @@ class StackedMLP:
                 gen = torch.Generator().manual_seed(int(seed))
                 for i in range(0, len(self.shapes), 2):
                     fan_in, fan_out = self.shapes[i]
-                    bound = 1.0 / fan_in**0.5
+                    bound = 1.0 / math.sqrt(fan_in)  # IEEE sqrt: x**0.5 is libm's pow, by CPU
                     w = (torch.rand(fan_out, fan_in, generator=gen) * 2 - 1) * bound
                     b = (torch.rand(fan_out, generator=gen) * 2 - 1) * bound
                     self.params[i][k] = w.T

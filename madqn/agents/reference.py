@@ -13,6 +13,8 @@ x, agent 1 (yaw) pair y; each picks one of ``ACTIONS_MM`` per control step.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -45,7 +47,7 @@ def q_network(sizes: tuple[int, ...], seed: int) -> nn.Sequential:
     layers: list[nn.Module] = []
     for fan_in, fan_out in zip(sizes[:-1], sizes[1:], strict=True):
         lin = nn.utils.skip_init(nn.Linear, fan_in, fan_out)  # no draw from the global RNG
-        bound = 1.0 / fan_in**0.5
+        bound = 1.0 / math.sqrt(fan_in)  # as nn.Linear (x**0.5 is libm's pow, by CPU)
         with torch.no_grad():
             lin.weight.copy_((torch.rand(fan_out, fan_in, generator=gen) * 2 - 1) * bound)
             lin.bias.copy_((torch.rand(fan_out, generator=gen) * 2 - 1) * bound)

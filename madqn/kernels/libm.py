@@ -1,14 +1,15 @@
-"""Elementwise transcendental functions through the C library, on every host the same.
+"""Elementwise transcendental functions, on every host the same.
 
 numpy dispatches ``np.sin``, ``np.cos``, ``np.arctan2``, ``np.power``... by CPU (SVML on
-AVX-512 hosts, Highway or its own SIMD code elsewhere), so one array gives different last
-bits on different CPUs. These wrappers call the C library's scalar function (glibc's
-libm; Python's ``math`` calls the same functions but for ``hypot``, which CPython
-computes its own way) once per element from a numba
-loop compiled without fastmath and without a vector math library, so the result does not
-depend on the vector width. Shapes and dtypes: any array-like of float64 in, the same
-shape of float64 out; a scalar in gives a numpy float64 (a float subclass), through
-the same kernel.
+AVX-512 hosts, Highway or its own SIMD code elsewhere), and glibc's libm picks its own
+variants by CPU too (``__sin_fma``, ``__exp_fma``... on CPUs with FMA), so one array gives
+different last bits on different CPUs. ``sin``, ``cos``, ``exp`` and ``arctan2`` here are
+:mod:`madqn.kernels.fdlibm`'s (IEEE basic operations only); ``hypot`` calls the C
+library's (glibc's has one variant on x86-64, no FMA one). Each runs
+once per element in a numba loop compiled without fastmath and without a vector math
+library, so the result does not depend on the vector width either. Shapes and dtypes: any
+array-like of float64 in, the same shape of float64 out; a scalar in gives a numpy float64
+(a float subclass), through the same kernel.
 """
 
 from __future__ import annotations
@@ -18,12 +19,14 @@ import math
 import numpy as np
 from numba import njit
 
+from madqn.kernels import fdlibm
+
 
 @njit(cache=True)
 def _cos(x):
     out = np.empty(x.shape)
     for i, v in np.ndenumerate(x):
-        out[i] = math.cos(v)
+        out[i] = fdlibm.cos(v)
     return out
 
 
@@ -31,7 +34,7 @@ def _cos(x):
 def _sin(x):
     out = np.empty(x.shape)
     for i, v in np.ndenumerate(x):
-        out[i] = math.sin(v)
+        out[i] = fdlibm.sin(v)
     return out
 
 
@@ -39,7 +42,7 @@ def _sin(x):
 def _exp(x):
     out = np.empty(x.shape)
     for i, v in np.ndenumerate(x):
-        out[i] = math.exp(v)
+        out[i] = fdlibm.exp(v)
     return out
 
 
@@ -47,7 +50,7 @@ def _exp(x):
 def _arctan2(a, b):
     out = np.empty(a.shape)
     for i, v in np.ndenumerate(a):
-        out[i] = math.atan2(v, b[i])
+        out[i] = fdlibm.atan2(v, b[i])
     return out
 
 

@@ -10,12 +10,10 @@ smooth through the straight configuration (no singularity at ``theta = 0``).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-from madqn.kernels import libm
+from madqn.kernels import fdlibm, libm
 from madqn.plant import DT_S, NOMINAL_R_MM, Plant, PlantState
 
 L_MM = 30.0  # segment length (paper, Section II-A)
@@ -33,10 +31,10 @@ def _h_dh_kernel(theta, length, series_below):
             t2 = t * t
             h[i] = length_mm * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
             dh[i] = length_mm * (-1.0 / 12.0 + t2 / 180.0)
-        else:  # libm's cos and sin, products for the powers (numpy's ** calls a host pow)
-            ct, tt = math.cos(t), t * t
+        else:  # fdlibm's cos and sin, products for the powers (numpy's ** calls a host pow)
+            ct, tt = fdlibm.cos(t), t * t
             h[i] = length_mm * (1.0 - ct) / tt
-            dh[i] = length_mm * (t * math.sin(t) - 2.0 * (1.0 - ct)) / (tt * tt)
+            dh[i] = length_mm * (t * fdlibm.sin(t) - 2.0 * (1.0 - ct)) / (tt * tt)
     return h, dh
 
 

@@ -28,6 +28,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from madqn.kernels import fdlibm
+
 N_CABLES = 4
 # foam array rows: origin, tangent u, tangent v, outward normal, (amplitude mm, wavelength mm, k_f)
 FOAM_ROWS = 5
@@ -58,7 +60,7 @@ def kinematics(theta, gap, disk, y_na):
         for m in range(3):
             ax[j, m] = R[m, 1] if pitch else -R[m, 0]
             piv[j, m] = o[m] + 0.5 * gap * R[m, 2] + y_na[j] * R[m, bi]
-        ct, st = np.cos(theta[j]), np.sin(theta[j])
+        ct, st = fdlibm.cos(theta[j]), fdlibm.sin(theta[j])
         for m in range(3):  # z turns toward the bend direction
             rb, rz = R[m, bi], R[m, 2]
             R[m, bi] = ct * rb - st * rz
@@ -95,7 +97,8 @@ def _foam_pen(p, foam):
     d = p - foam[0]
     u, v, w = _dot3(d, foam[1]), _dot3(d, foam[2]), _dot3(d, foam[3])
     amp, kap = foam[4, 0], 2.0 * np.pi / foam[4, 1]
-    cu, su, cv, sv = np.cos(kap * u), np.sin(kap * u), np.cos(kap * v), np.sin(kap * v)
+    cu, su = fdlibm.cos(kap * u), fdlibm.sin(kap * u)
+    cv, sv = fdlibm.cos(kap * v), fdlibm.sin(kap * v)
     pen = amp * cu * cv - w
     grad = -amp * kap * su * cv * foam[1] - amp * kap * cu * sv * foam[2] - foam[3]
     k2 = amp * kap * kap
@@ -149,7 +152,7 @@ def energy_terms(theta, kj, th0, consts, y_na, u, cscale, F, foam, rod, want_hes
         length = 0.0
         for j in range(n):
             rho = _hole_offset(i, j, r) - y_na[j]
-            ch, sh = np.cos(0.5 * theta[j]), np.sin(0.5 * theta[j])
+            ch, sh = fdlibm.cos(0.5 * theta[j]), fdlibm.sin(0.5 * theta[j])
             length += gap * ch - 2.0 * rho * sh
             dl[j] = -0.5 * gap * sh - rho * ch
             d2l[j] = -0.25 * gap * ch + 0.5 * rho * sh

@@ -21,11 +21,12 @@ fixes the observations.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+
+from madqn.kernels import fdlibm
 
 # a latency within this many periods of a whole number is that whole number (so that
 # 50 ms at dt = 0.05 s is exactly one period whatever the rounding of 50 / (1000 * 0.05))
@@ -138,7 +139,7 @@ def capstan_scale(theta_rad: np.ndarray, mu: float, n_cables: int = 4) -> np.nda
     wrap = 0.0
     for th in np.asarray(theta_rad, dtype=float).ravel():  # a fixed order, joint by joint
         wrap += abs(float(th))
-    return np.full(n_cables, math.exp(-mu * wrap))
+    return np.full(n_cables, fdlibm.exp(-mu * wrap))
 
 
 class Tracker:

@@ -27,12 +27,11 @@ obstacle, see :class:`RodObstacle`; its force then follows the robot's motion.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from madqn.kernels import libm
+from madqn.kernels import fdlibm, libm
 from madqn.robot.chain import FOAM_ROWS, ROD_ROWS
 
 SCENES = ("free", "foam", "rod")
@@ -82,7 +81,7 @@ class Foam:
         u = np.array([1.0, 0.0, 0.0])
         # untilted: normal -y (up toward the robot), v along +z; tilting turns the normal
         # toward -z so the plane faces the tip coming down and back
-        nrm = np.array([0.0, -math.cos(a), -math.sin(a)])
+        nrm = np.array([0.0, -fdlibm.cos(a), -fdlibm.sin(a)])
         v = np.cross(nrm, u)
         return np.array([self.origin_mm, u, v, nrm], dtype=float)
 

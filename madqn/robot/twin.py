@@ -23,7 +23,8 @@ from madqn.robot.scene import Foam, RodObstacle, Scene
 
 def rod_joint_stiffness(E_rod_MPa: float, rod_d_mm: float, gap_mm: float, n_rods: int = 2) -> float:
     """Joint stiffness ``k_j = n E I / g`` in N mm/rad of ``n_rods`` round rods bridging a gap."""
-    inertia_mm4 = np.pi * rod_d_mm**4 / 64.0
+    d2 = rod_d_mm * rod_d_mm  # products: ``**`` is libm's pow, whose last bit is the CPU's
+    inertia_mm4 = np.pi * (d2 * d2) / 64.0
     return n_rods * E_rod_MPa * inertia_mm4 / gap_mm
 
 

@@ -92,7 +92,7 @@ def _known_keys(node: DictConfig, key: str) -> None:
             continue
         if fields and k not in fields:
             raise unknown_key(full, fields)
-        if isinstance(child, DictConfig):
+        if isinstance(child, DictConfig) and not child._is_none():  # an Optional node left None
             _known_keys(child, full)
 
 
