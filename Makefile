@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: setup lock test check lint figures sweep record clean-cache bench slurm-up slurm-down slurm-status cert robustness consistent
+.PHONY: setup lock test check lint figures sweep record clean-cache bench slurm-up slurm-down slurm-status cert robustness consistent consistent-emulated
 
 # Multirun targets (sweep, robustness) take a Hydra launcher: joblib (this machine) or slurm
 # (a cluster, one job per point), e.g. make sweep LAUNCHER=slurm
@@ -103,6 +103,26 @@ consistent: $(STAMP)
 	  $(slurm_env) $(BIN)/python -m pipeline -m stage=consistent $(hm_args) \
 	    +member=$$members $(hm_launcher); fi; \
 	$(BIN)/python -m pipeline stage=consistent $(hm_args)
+
+# readings item 22 (docs/pipeline.md): the same loop over the emulators' designs, seeded by
+# item 21's committed points (run `make consistent` first), then its members e01...
+# (+member=<id>) and the collecting run that writes figures/consistent_emulated.*,
+# data/results/consistent_emulated_points.jsonl and data/results/members_emulated/
+ce_args = $(hm_args) consistent.reading=emulated
+consistent-emulated: $(STAMP)
+	@set -e; w=1; while :; do \
+	  points=$$($(BIN)/python -m pipeline.results.consistent_emulated_run wave $$w $(hm_args)); \
+	  [ "$$points" != stop ] || break; \
+	  if [ -n "$$points" ]; then \
+	    $(slurm_env) $(BIN)/python -m pipeline -m stage=consistent $(ce_args) jobs=1 \
+	      consistent.wave=$$w consistent.index=$$points $(hm_launcher); fi; \
+	  w=$$((w + 1)); \
+	done; \
+	members=$$($(BIN)/python -m pipeline.results.consistent_emulated_run members $(hm_args)); \
+	if [ -n "$$members" ]; then \
+	  $(slurm_env) $(BIN)/python -m pipeline -m stage=consistent $(ce_args) \
+	    +member=$$members $(hm_launcher); fi; \
+	$(BIN)/python -m pipeline stage=consistent $(ce_args)
 
 # serve the twin over TCP, run the hardware stages against it, write data/recorded/
 record: $(STAMP)

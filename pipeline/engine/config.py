@@ -19,6 +19,7 @@ from madqn import history_match
 from madqn.run import STACK_SLOTS
 from madqn.shield import ShieldConfig
 from madqn.task import TaskConfig
+from pipeline.results import implausibility
 
 
 @dataclass
@@ -278,6 +279,13 @@ class ConsistentConf:
     # the collecting run leaves a member whose claim stages are neither cached nor
     # committed (members_out, the same stage keys) pending instead of computing it
     members_pending: bool = False
+    # "emulated": readings item 22 (pipeline/results/consistent_emulated_run.py), its
+    # design points, members e01... and outputs beside item 21's; item 21's sizes above
+    # (points_per_wave, max_waves, members) are its sizes too
+    reading: str = "item21"
+    emulated_points_out: str = "data/results/consistent_emulated_points.jsonl"
+    emulated_members_out: str = "data/results/members_emulated"
+    emulated_shrink_stop: float = implausibility.SHRINK_STOP  # 1: no stop by (b), tests
     inputs: dict[str, Any] = field(default_factory=dict)
 
 

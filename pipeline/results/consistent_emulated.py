@@ -59,12 +59,15 @@ class Setup:
     pairs: list[tuple[int, int]]
 
 
-def setup() -> Setup:
-    """Read the inputs' ranges and the observations (item 21's files, unchanged)."""
-    spec = yaml.safe_load(INPUTS.read_text())["inputs"]
-    inputs = [hm.Input(n, float(s["low"]), float(s["high"]), bool(s.get("log", False)),
-                       str(s.get("unit", "-"))) for n, s in spec.items()]
-    obs = yaml.safe_load(OBSERVATIONS.read_text())["observations"]
+def setup(inputs: list[hm.Input] | None = None, obs: list[dict] | None = None) -> Setup:
+    """The inputs' ranges and the observations (item 21's files, unchanged, when None; the
+    pipeline passes its config's)."""
+    if inputs is None:
+        spec = yaml.safe_load(INPUTS.read_text())["inputs"]
+        inputs = [hm.Input(n, float(s["low"]), float(s["high"]), bool(s.get("log", False)),
+                           str(s.get("unit", "-"))) for n, s in spec.items()]
+    if obs is None:
+        obs = yaml.safe_load(OBSERVATIONS.read_text())["observations"]
     z = np.array([float(o["z_mm"]) for o in obs])
     where = [(o["stage"], o["condition"].split()[0]) for o in obs]
     stages = list(dict.fromkeys(s for s, _ in where))
@@ -147,12 +150,14 @@ def _region(s: Setup, seeds: imp.SeedModel, before: list[Wave]):
 
 
 def match(s: Setup, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray,
-          until: int | None = None) -> list[Wave]:
-    """Item 22's waves as far as the committed runs reach (wave w needs the runs of the
-    waves before it), or through wave ``until``."""
+          until: int | None = None, n_design: int = N_DESIGN, max_waves: int = MAX_WAVES,
+          shrink_stop: float = imp.SHRINK_STOP) -> list[Wave]:
+    """Item 22's waves as far as the runs reach (wave w needs the runs of the waves before
+    it), or through wave ``until``; ``n_design`` runs a wave, at most ``max_waves`` waves
+    (the rule's 100 and 5; the pipeline's test sizes set fewer)."""
     seeds = imp.seed_model(rms, s.pairs)
     waves: list[Wave] = []
-    last = MAX_WAVES if until is None else min(until, MAX_WAVES)
+    last = max_waves if until is None else min(until, max_waves)
     for w in range(1, last + 1):
         if w > 1 and (waves[-1].stop or not np.any(source == w - 1)):
             break
@@ -176,9 +181,9 @@ def match(s: Setup, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray,
                                                        res.passes_hi))
         wave.fractions["union"] = tuple(scale * float(m.mean()) for m in
                                         (res.kept, res.kept_lo, res.kept_hi))
-        wave.design = imp.spread_design(unit, res.kept, N_DESIGN, w)
+        wave.design = imp.spread_design(unit, res.kept, n_design, w)
         wave.stop = imp.stop_reason(w, float(res.kept.mean()), res.var_ratio[res.kept],
-                                    MAX_WAVES)
+                                    max_waves, shrink_stop)
         waves.append(wave)
     return waves
 

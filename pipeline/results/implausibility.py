@@ -237,19 +237,20 @@ def reads(span: float) -> str:
     return "pinned" if span < PIN else "narrowed" if span < NARROW else "free"
 
 
-def stop_reason(wave: int, kept_frac: float, var_ratio_kept: np.ndarray, max_waves: int = 5
-                ) -> str:
+def stop_reason(wave: int, kept_frac: float, var_ratio_kept: np.ndarray, max_waves: int = 5,
+                shrink_stop: float = SHRINK_STOP) -> str:
     """Item 22's stop rule after ``wave`` ('' to go on): ``kept_frac`` the fraction of the
-    wave's candidates kept (of the previous region), ``var_ratio_kept`` (q_kept, k)."""
+    wave's candidates kept (of the previous region), ``var_ratio_kept`` (q_kept, k);
+    ``shrink_stop`` the rule's 0.9 (a test sets 1 to run a second wave)."""
     if kept_frac == 0:
         return f"wave {wave}: no candidate is kept"
     med = np.median(var_ratio_kept, axis=0)
     if np.all(med < EM_SMALL):
         return (f"wave {wave}: the emulators' variance is small (median var_em / other "
                 f"variances {med.max():.3g} < {EM_SMALL})")
-    if kept_frac > SHRINK_STOP:
+    if kept_frac > shrink_stop:
         return (f"wave {wave} kept {kept_frac:.0%} of the previous region (over "
-                f"{SHRINK_STOP:.0%})")
+                f"{shrink_stop:.0%})")
     if wave >= max_waves:
         return f"wave {wave} is the last ({max_waves} waves)"
     return ""

@@ -7,6 +7,9 @@ ones), every member's claims, and writes ``consistent.csv``, ``fig_consistent.{p
 ``consistent.md`` and per member ``members/<id>.csv``, copied out by :func:`publish`.
 `make consistent` runs the waves and members as Hydra multiruns. See
 pipeline/results/consistent_match.py and pipeline/results/consistent.py.
+``consistent.reading=emulated`` runs readings item 22 the same way (its design points,
+its collecting run's ``consistent_emulated.*``; `make consistent-emulated`, see
+pipeline/results/consistent_emulated_run.py).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from pipeline.engine.context import StageContext
 from pipeline.engine.plants import make_plants
+from pipeline.results import consistent_emulated_run as cer
 from pipeline.results import consistent_match as cm
 from pipeline.stages.common import make_controller, path_of, shield_on
 
@@ -59,10 +63,13 @@ def key_extra(cfg) -> dict:
 
     role = _role(cfg)
     if role == "point":
-        return {"values": cm.point_values(cfg, int(cfg.consistent.wave),
-                                          int(cfg.consistent.index))}
+        wave, index = int(cfg.consistent.wave), int(cfg.consistent.index)
+        return {"values": (cer.point_values if cer.emulated(cfg) else cm.point_values)(
+            cfg, wave, index)}
     if role == "member":
         return {"stages": member_keys(cfg)}
+    if cer.emulated(cfg):
+        return cer.collect_key(cfg, _cached)
     waves = cm.history(cfg)
     code = source_fingerprint(("madqn/history_match.py", "pipeline/figures/fig_consistent.py", *(
                                    f"pipeline/results/{m}.py" for m in (
@@ -129,7 +136,7 @@ def compute(ctx: StageContext) -> dict:
     role = _role(cfg)
     if role == "point":
         wave, index = int(cfg.consistent.wave), int(cfg.consistent.index)
-        values = cm.point_values(cfg, wave, index)
+        values = (cer.point_values if cer.emulated(cfg) else cm.point_values)(cfg, wave, index)
         t0 = time.perf_counter()
         rms = evaluate(cm.apply(cfg, values))
         return {"wave": wave, "index": index, "values": values, "rms_mm": rms,
@@ -137,6 +144,8 @@ def compute(ctx: StageContext) -> dict:
     if role == "member":
         return {"member": cfg.consistent.member, "files": [],
                 "entries": {s: e.key for s, e in _ensure_member(cfg).items()}}
+    if cer.emulated(cfg):
+        return cer.collect(cfg, ctx.workdir, _ensure_member, _cached)
     waves, chosen = cm.history(cfg), cm.members(cfg)
     table = tables.design_table(cfg, waves, chosen)
     table.to_csv(ctx.workdir / "consistent.csv", index=False)
@@ -184,6 +193,8 @@ def publish(entry, cfg) -> list[Path]:
     files = meta.get("files", [])
     if not files:
         return []
+    if meta.get("reading") == "emulated":
+        return cer.publish(entry, cfg)
     out = Path(cfg.figures.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     done = []
