@@ -8,9 +8,11 @@ leave-one-out check, length scales and Sobol indices, the default twin's implaus
 (its KMOC runs in ``data/results/per_seed.csv``) and the region each wave leaves at rho =
 0, 0.5, 0.9, and writes ``figures/consistent_emulated.md`` and ``.csv``.
 ``... design`` prints the next wave's design points as JSON lines (``wave``, ``index``,
-``values`` by input name) for a later ``make consistent`` to run, ``... members`` the
-members (``member``, ``values``) once this reading's runs exist. Reads files only:
-nothing of ``pipeline.stages``.
+``values`` by input name), ``... members`` the members (``member``, ``values``) once
+this reading's runs exist. Reads files only: nothing of ``pipeline.stages``. The
+pipeline runs the waves and members (``make consistent-emulated``) through
+:mod:`pipeline.results.consistent_emulated_run`, which calls :func:`match` and
+:func:`members` with the config's sizes.
 """
 
 from __future__ import annotations

@@ -239,7 +239,8 @@ def collect_key(cfg: DictConfig, cached_member) -> dict:
 
     code = source_fingerprint(tuple(f"pipeline/results/{m}.py" for m in (
         "consistent_emulated", "consistent_emulated_report", "consistent_emulated_run",
-        "emulator", "implausibility", "sobol", "consistent", "consistent_match")))
+        "emulator", "implausibility", "sobol", "consistent", "consistent_match", "paper",
+        "claims", "claim_checks", "verdict", "rederive")))
     cfgs = {m["id"]: member_cfg(cfg, m) for m in members(cfg)}
     keys = {i: member_keys(c) for i, c in cfgs.items()}
     out = {"reading": "emulated", "seed": [r["key"] for r in seed_rows(cfg)],
