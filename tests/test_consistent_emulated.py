@@ -77,6 +77,41 @@ def test_reading_is_checked_and_item21_stays_the_default(tmp_path):
         cer.emulated(cfg)
 
 
+def test_a_points_values_are_the_drivers_design_memoised_by_the_seed_runs(tmp_path):
+    from pipeline.engine.runner import Resolver
+    from pipeline.results import consistent_emulated as ce
+    from pipeline.results import consistent_match as cm
+
+    _files(tmp_path)
+    cfg = _cfg(tmp_path, "cache")
+    s = cer.setup(cfg)
+    x, rms, source = ce.load_runs(s, (tmp_path / "seed.jsonl",))
+    waves = ce.match(s, x, rms, source, until=1, n_design=N_POINTS, max_waves=2)
+    driver = [json.loads(line)["values"] for line in ce.design_lines(s, waves[0])]
+    assert cer.design(cfg, 1) == driver and cer.point_values(cfg, 1, 2) == driver[2]
+    with pytest.raises(ValueError, match="no design point 3 of wave 1"):
+        cer.point_values(cfg, 1, N_POINTS)
+
+    def key(c) -> str:
+        return Resolver(cm.point_cfg(c, 1, 0)).key("consistent")
+
+    before = key(cfg)
+    item21 = _cfg(tmp_path, "cache")
+    item21.consistent.reading = "item21"
+    assert key(item21) != before  # the two readings' points never share a key
+    # the design is memoised by the seed store's text: the same text is not fitted again,
+    # a changed seed run is (with every candidate kept the design itself stays the same)
+    misses = cer._design.cache_info().misses
+    assert key(_cfg(tmp_path, "cache")) == before
+    assert cer._design.cache_info().misses == misses
+    seed = tmp_path / "seed.jsonl"
+    rows = [json.loads(line) for line in seed.read_text().splitlines()]
+    rows[0]["rms_mm"] = {k: [3 * v for v in vs] for k, vs in rows[0]["rms_mm"].items()}
+    seed.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    key(_cfg(tmp_path, "cache"))
+    assert cer._design.cache_info().misses == misses + 1
+
+
 @pytest.mark.slow
 def test_waves_run_as_cached_points_resume_after_a_kill_and_from_the_store(tmp_path):
     """Wave 1's design points (the emulators' over the seed store) as a multirun, killed

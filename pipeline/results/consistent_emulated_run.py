@@ -13,6 +13,7 @@ committed store ``consistent.emulated_points_out`` under the same key, else is c
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import shutil
 import sys
@@ -80,11 +81,16 @@ def _key_cfg(cfg: DictConfig) -> DictConfig:
 def design(cfg: DictConfig, wave: int) -> list[dict[str, float]] | None:
     """Wave ``wave``'s design points' values (by input name), None once the match stopped
     before it; the runs of the waves before it are read (computed when missing)."""
-    return _design(OmegaConf.to_yaml(_key_cfg(cfg)), wave)
+    seed = _path(cfg.consistent.points_out)
+    # memoised by the config and the seed store's text (a point's own runs are fixed by
+    # their keys, the seed's are not)
+    text = seed.read_text() if seed.exists() else ""
+    return _design(OmegaConf.to_yaml(_key_cfg(cfg)), hashlib.sha256(text.encode()).hexdigest(),
+                   wave)
 
 
 @functools.lru_cache(maxsize=32)
-def _design(cfg_yaml: str, wave: int) -> list[dict[str, float]] | None:
+def _design(cfg_yaml: str, seed_digest: str, wave: int) -> list[dict[str, float]] | None:
     cfg = OmegaConf.create(cfg_yaml)
     c = cfg.consistent
     if not 1 <= wave <= int(c.max_waves):
