@@ -157,7 +157,7 @@ def test_sb3_dqn_trains_briefly():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"plant": "rigid"}, "valid names: cc, twin, nitinol"),
+    ({"plant": "rigid"}, "valid names: cc, twin, mujoco, nitinol"),
     ({"scene": "water"}, "valid names: free, foam, rod"),
     ({"payload_g": 10.0}, "CC model has no loads"),
     ({"scene": "foam"}, "CC model has no loads"),

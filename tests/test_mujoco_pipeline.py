@@ -3,6 +3,9 @@ of the stages that run it only, and the dynamics stage on both engines."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from importlib import metadata
 
 import pytest
@@ -11,6 +14,7 @@ from madqn.validate import InvalidValue
 from pipeline.engine.runner import Resolver
 from pipeline.engine.validate import validate
 from pipeline.results.stage_frames import from_entry
+from tests.conftest import ROOT
 
 
 def test_plant_mujoco_carries_the_dynamic_parameters_and_the_twin_none(make_cfg):
@@ -57,3 +61,22 @@ def test_the_dynamics_stage_gives_three_responses_that_end_where_the_twin_does(m
     hung = episodes.set_index("engine").loc["mujoco_hung"]
     assert hung.string_mm == cfg.plant.dynamic.string_mm if cfg.plant.dynamic else 30.0
     assert 0.0 < hung.swing_hz < hung.swing_hz_estimate * 3
+
+
+@pytest.mark.slow
+def test_every_stage_runs_on_the_dynamic_twin(tmp_path):
+    """``stage=all plant=mujoco`` end to end at test sizes: every data stage on MuJoCo (the
+    tube quasi-static), every figure and table written apart from the twin's."""
+    out = tmp_path / "out"
+    run = subprocess.run([sys.executable, "-m", "pipeline", "stage=all", "profile=smoke",
+                          "plant=mujoco", f"cache.dir={tmp_path / 'cache'}",
+                          f"figures.out_dir={out}", f"hydra.run.dir={tmp_path / 'hydra'}"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    assert run.returncode == 0, run.stderr[-3000:]
+    written = {p.name for p in out.rglob("*")}
+    assert {"results.md", "claims.csv", "fig07_trajectory.png", "fig10_foam.png",
+            "fig11_collision.png", "fig_step_response.png", "index.html"} <= written
+    for stage in ("hw_train", "trajectory", "payload", "foam", "collision"):
+        manifests = list((tmp_path / "cache" / stage).glob("*/manifest.json"))
+        assert manifests and all("mujoco" in json.loads(m.read_text())["versions"]
+                                 for m in manifests), stage

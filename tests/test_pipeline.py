@@ -54,7 +54,7 @@ def test_upstream_closure_and_keys_chain(make_cfg, tmp_path):
     r = Resolver(make_cfg(f"cache.dir={tmp_path}"))
     order = r.upstream_closure("all")
     assert set(order) == {"sim_train", "hw_train", "trajectory", "payload", "foam", "collision",
-                          "nitinol", "shield_sweep", "jacobian"}
+                          "nitinol", "shield_sweep", "jacobian", "dynamics"}
     assert order.index("hw_train") < order.index("trajectory")
     k = r.key("trajectory")
     r2 = Resolver(make_cfg(f"cache.dir={tmp_path}", "hw_train.episodes=50"))

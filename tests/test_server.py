@@ -344,7 +344,7 @@ def test_cli_serves_any_documented_parameter_and_refuses_unknown_names():
     with pytest.raises(ValueError, match="is not NAME=VALUE"):
         parse_params(["rod_d_mm"])
     for argv, says in ((["--plant", "foo"], "invalid choice: 'foo' (choose from 'cc', "
-                                            "'nitinol', 'twin')"),
+                                            "'mujoco', 'nitinol', 'twin')"),
                        (["--plant", "cc", "--set", "r_mmm=4"], "unknown cc parameter(s) r_mmm; "
                                                               "valid: length_mm, r_mm")):
         out = subprocess.run([sys.executable, "-m", "madqn.hardware.server", "--port", "0",

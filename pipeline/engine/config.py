@@ -20,7 +20,6 @@ from madqn.robot.mujoco_model import DynamicParams
 from madqn.run import STACK_SLOTS
 from madqn.shield import ShieldConfig
 from madqn.task import TaskConfig
-from pipeline.results import implausibility
 
 
 @dataclass
@@ -299,7 +298,9 @@ class ConsistentConf:
     reading: str = "item21"
     emulated_points_out: str = "data/results/consistent_emulated_points.jsonl"
     emulated_members_out: str = "data/results/members_emulated"
-    emulated_shrink_stop: float = implausibility.SHRINK_STOP  # 1: no stop by (b), tests
+    # None: readings item 22's stop rule (pipeline.results.implausibility.SHRINK_STOP); 1: no
+    # stop by the region's shrinking (tests)
+    emulated_shrink_stop: float | None = None
     inputs: dict[str, Any] = field(default_factory=dict)
 
 

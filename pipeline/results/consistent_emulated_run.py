@@ -105,7 +105,7 @@ def _design(cfg_yaml: str, seed_digest: str, wave: int) -> list[dict[str, float]
     with threadpool_limits(1):  # the same reductions on every host
         waves = ce.match(s, x, rms, source, until=wave, n_design=int(c.points_per_wave),
                          max_waves=int(c.max_waves),
-                         shrink_stop=float(c.emulated_shrink_stop))
+                         shrink_stop=shrink_stop(c))
     if len(waves) < wave:
         return None
     w = waves[-1]
@@ -188,7 +188,7 @@ def members(cfg: DictConfig) -> list[dict[str, Any]]:
     c = cfg.consistent
     with threadpool_limits(1):
         waves = ce.match(s, x, rms, source, n_design=int(c.points_per_wave),
-                         max_waves=int(c.max_waves), shrink_stop=float(c.emulated_shrink_stop))
+                         max_waves=int(c.max_waves), shrink_stop=shrink_stop(c))
         chosen = ce.members(s, x, rms, source, waves, int(c.members))
     out = []
     for k, j in enumerate(chosen, start=1):
@@ -218,11 +218,17 @@ def member_cfg(cfg: DictConfig, member: dict[str, Any]) -> DictConfig:
         return OmegaConf.merge(out, tree)
 
 
+def shrink_stop(c: DictConfig) -> float:
+    """The stop rule's shrink threshold: ``consistent.emulated_shrink_stop``, or item 22's."""
+    from pipeline.results.implausibility import SHRINK_STOP
+
+    return SHRINK_STOP if c.emulated_shrink_stop is None else float(c.emulated_shrink_stop)
+
+
 def members_command(cfg: DictConfig) -> list[str]:
     """Write the members' override files to ``consistent.member_conf`` (this reading's
     stale ones removed); the ids of those not committed with their stage keys now."""
     from pipeline.results.consistent import committed_members
-    from pipeline.stages.consistent import member_keys
 
     folder = Path(cfg.consistent.member_conf)
     folder.mkdir(parents=True, exist_ok=True)
@@ -233,7 +239,7 @@ def members_command(cfg: DictConfig) -> list[str]:
         (folder / f"{m['id']}.yaml").write_text(member_yaml(cfg, m))
     committed = committed_members(Path(cfg.consistent.emulated_members_out))
     return [m["id"] for m in chosen if committed.get(m["id"], ("",))[0]
-            != cm.keys_digest(member_keys(member_cfg(cfg, m)))]
+            != cm.keys_digest(cm.member_keys(member_cfg(cfg, m)))]
 
 
 def collect_key(cfg: DictConfig, cached_member) -> dict:
@@ -241,14 +247,13 @@ def collect_key(cfg: DictConfig, cached_member) -> dict:
     with ``members_pending``, which members it can read (``cached_member(cfg)``: whether
     a member's claim stages are all cached)."""
     from pipeline.results.consistent import committed_members
-    from pipeline.stages.consistent import member_keys
 
     code = source_fingerprint(tuple(f"pipeline/results/{m}.py" for m in (
         "consistent_emulated", "consistent_emulated_report", "consistent_emulated_run",
         "emulator", "implausibility", "sobol", "consistent", "consistent_match", "paper",
         "claims", "claim_checks", "verdict", "rederive")))
     cfgs = {m["id"]: member_cfg(cfg, m) for m in members(cfg)}
-    keys = {i: member_keys(c) for i, c in cfgs.items()}
+    keys = {i: cm.member_keys(c) for i, c in cfgs.items()}
     out = {"reading": "emulated", "seed": [r["key"] for r in seed_rows(cfg)],
            "points": [r["key"] for r in history(cfg)], "code": code, "members": keys}
     if bool(cfg.consistent.members_pending):
@@ -266,7 +271,6 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
     from pipeline.results import consistent as tables
     from pipeline.results.consistent_emulated_report import write
     from pipeline.results.stage_frames import from_entry
-    from pipeline.stages.consistent import member_keys
 
     rows, chosen = history(cfg), members(cfg)
     points = workdir / Path(cfg.consistent.emulated_points_out).name
@@ -277,7 +281,7 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
     done: dict[str, str] = {}
     for m in chosen:
         mcfg = member_cfg(cfg, m)
-        digest = cm.keys_digest(member_keys(mcfg))
+        digest = cm.keys_digest(cm.member_keys(mcfg))
         (member_dir / f"{m['id']}.yaml").write_text(member_yaml(cfg, m))
         out = member_dir / f"{m['id']}.csv"
         if committed.get(m["id"], ("",))[0] == digest:  # the same stages, computed before
@@ -296,7 +300,7 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
     c = cfg.consistent
     with threadpool_limits(1):
         waves = ce.match(s, x, rms, source, n_design=int(c.points_per_wave),
-                         max_waves=int(c.max_waves), shrink_stop=float(c.emulated_shrink_stop))
+                         max_waves=int(c.max_waves), shrink_stop=shrink_stop(c))
         write(s, x, rms, source, waves, ce.default_twin(s), workdir / REPORT,
               _path(c.points_out))
     return {"files": [f"{REPORT}.md", f"{REPORT}.csv"], "reading": "emulated",
