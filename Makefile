@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: setup lock test check lint figures sweep record clean-cache bench slurm-up slurm-down slurm-status cert robustness consistent consistent-emulated
+.PHONY: setup lock test check lint figures report-png sweep record clean-cache bench slurm-up slurm-down slurm-status cert robustness consistent consistent-emulated
 
 # Multirun targets (sweep, robustness) take a Hydra launcher: joblib (this machine) or slurm
 # (a cluster, one job per point), e.g. make sweep LAUNCHER=slurm
@@ -66,6 +66,10 @@ lint: $(STAMP)
 
 figures: $(STAMP)
 	$(BIN)/python -m pipeline stage=all
+
+# the README's picture of the report page: figures/index.html in Debian's chromium
+report-png: $(STAMP)
+	UPDATE_REPORT_PNG=1 $(BIN)/python -m pytest -q tests/test_report.py -k browser
 
 # the shield sensitivity grid as a Hydra multirun: one cached trajectory stage per point
 sweep: $(STAMP)

@@ -216,8 +216,9 @@ def chromium() -> str | None:
 
 def test_the_page_in_a_browser(tmp_path):
     """The committed figures/ as a page from file://: nothing fetched, no console error,
-    one row per claim, the verdict filter, sorting, print to PDF; the screenshot
-    figures/report.png (the README's) is rewritten when it changed."""
+    one row per claim, the verdict filter, sorting, print to PDF. With UPDATE_REPORT_PNG=1
+    its screenshot becomes figures/report.png (the README's picture of the page; `make
+    report-png` after `make figures`), so that `make test` leaves the checkout as it was."""
     playwright = pytest.importorskip("playwright.sync_api",
                                      reason="playwright is not installed (make setup)")
     exe = chromium()
@@ -256,6 +257,8 @@ def test_the_page_in_a_browser(tmp_path):
     assert not errors, errors
     assert all(u.startswith(("file:", "data:")) for u in requests), requests
     assert pdf.startswith(b"%PDF") and len(re.findall(rb"/Type\s*/Page\b(?!s)", pdf)) > 1
+    assert shot.startswith(b"\x89PNG")
     target = FIGURES_DIR / "report.png"
-    if not target.exists() or target.read_bytes() != shot:
+    if os.environ.get("UPDATE_REPORT_PNG") == "1" and (
+            not target.exists() or target.read_bytes() != shot):
         target.write_bytes(shot)
