@@ -114,10 +114,10 @@ def pipeline_md() -> list[str]:
         f"{row('collision', 'circle/rod', 'max_error_contact_2', 'reported'):.2f}",
         f"MADQN on the nitinol tube {span(tube)} mm (paper "
         f"{row('nitinol', 'circle/madqn', 'rms', 'reported'):.2f}, "
-        f"{row('nitinol', 'square/madqn', 'rms', 'reported'):.2f})",
-        f"ahead of the 3-D KMOC ({row('nitinol', 'circle/kmoc', 'rms'):.2f}, "
-        f"{row('nitinol', 'square/kmoc', 'rms'):.2f} mm) and of the open-loop reading "
-        f"({span(kmoc_open)} mm)",
+        f"{row('nitinol', 'square/madqn', 'rms', 'reported'):.2f}",
+        f"the 3-D KMOC ({row('nitinol', 'circle/kmoc', 'rms'):.2f}, "
+        f"{row('nitinol', 'square/kmoc', 'rms'):.2f} mm)",
+        f"the open-loop reading ({span(kmoc_open)} mm)",
         f"({maxima[0]} to {maxima[1]} mm)",
         f"({span(foam_on)} against {span(foam_off)} mm)",
         f"largest cross-coupling {coupling:.2f}",
@@ -216,7 +216,7 @@ def readme_table() -> list[str]:
         f"{sim_sd[1]:.0f} and {sim_sd[2]:.0f} |",
         f"| episode {row('sim_train', 'madqn', 'stable_episode'):.0f} |",
         f"| {hw_steps[0]:.0f} vs {hw_steps[1]:.0f} / {sim_steps[0]:.0f} vs {sim_steps[1]:.0f}; "
-        f"ratio {row('hw_train', 'dqn/madqn', 'train_time_ratio'):.2f} |",
+        f"ratio of steps {row('hw_train', 'dqn/madqn', 'train_time_ratio'):.2f} |",
         f"| both converge (tail error {tail[0]:.2f} vs {tail[1]:.2f} mm); episode "
         f"{faster[0]:.0f} vs {faster[1]:.0f} |",
         f"| {row('nitinol', 'circle/madqn', 'rms'):.2f}/{row('nitinol', 'square/madqn', 'rms'):.2f}"
@@ -256,13 +256,33 @@ def readme_times() -> list[str]:
     ]
 
 
+def readme_matches() -> list[str]:
+    """The README's lines on the default twin's implausibility and item 22's region, from
+    figures/consistent_emulated.csv."""
+    em = pd.read_csv(ROOT / "figures" / "consistent_emulated.csv")
+
+    def val(section: str, quantity: str, **where) -> float:
+        sel = (em["section"] == section) & (em["quantity"] == quantity)
+        for k, v in where.items():
+            sel &= em[k] == v
+        return float(em.loc[sel, "value"].iloc[0])
+
+    worst = em[(em["section"] == "default_twin") & (em["quantity"] == "I")]
+    worst = worst.loc[worst["value"].idxmax()]
+    assert worst["observation"] == "payload_circle_kmoc"  # the line names the 30 g circle
+    return [f"I_max {val('default_twin', 'I_max'):.2f} (the cut is 3) on KMOC's 30 g circle",
+            f"the region is {val('region', 'fraction', rho='union'):.2f} of the prior "
+            f"[{val('region', 'fraction_low', rho='union'):.3f}, "
+            f"{val('region', 'fraction_high', rho='union'):.2f}]"]
+
+
 def _normal(text: str) -> str:
     return re.sub(r"\s+", " ", text)
 
 
 CASES = ([("docs/pipeline.md", s) for s in pipeline_md()]
          + [("data/paper/deviations.yaml", s) for s in deviations_yaml()]
-         + [("README.md", s) for s in readme_times() + readme_table()])
+         + [("README.md", s) for s in readme_times() + readme_table() + readme_matches()])
 
 
 @pytest.mark.parametrize("path,expected", CASES, ids=[f"{p}:{i}" for i, (p, _) in

@@ -24,8 +24,8 @@
   reason: >-
     reading of KMOC (readings item 14) on the tube (models.md, nitinol; the map's
     nitinol_E_MPa points, 40 and 60 GPa): the 3-D step follows the circle at 0.61 mm and
-    the square at 0.52 mm (paper 1.22 and 2.14 mm), worse than MADQN (0.38 mm) as the
-    paper finds, but by less; the open-loop CC inverse misses both by 3.9-4.0 mm
+    the square at 0.52 mm (paper 1.22 and 2.14 mm), worse than MADQN (0.38-0.97 mm) as
+    the paper finds, but by less (on the square inconclusive: seed 1's policy misses it); the open-loop CC inverse misses both by 3.9-4.0 mm
 
 - claim: "sim_train: MADQN converges"
   reason: >-
