@@ -43,16 +43,6 @@ def start_server(plant: str, *tls_args: str) -> tuple[subprocess.Popen, int]:
     return proc, int(line.rsplit(":", 1)[1])
 
 
-def _recv(sock: socket.socket, n: int) -> bytes:
-    buf = bytearray()
-    while len(buf) < n:
-        chunk = sock.recv(n - len(buf))
-        if not chunk:
-            raise ConnectionError("server closed the connection")
-        buf += chunk
-    return bytes(buf)
-
-
 def raw_round_trips_s(port: int, steps: int, ca: str | None = None) -> np.ndarray:
     """Seconds per move + read reply over a bare socket (TLS if ``ca``), shape (steps,)."""
     sock = socket.create_connection(("127.0.0.1", port), timeout=2.0)
@@ -62,8 +52,7 @@ def raw_round_trips_s(port: int, steps: int, ca: str | None = None) -> np.ndarra
                                                                  server_hostname="127.0.0.1")
 
     def ask(msg: dict) -> dict:
-        sock.sendall(P.encode(msg))
-        return P.decode_body(_recv(sock, P.frame_length(_recv(sock, 4))))
+        return P.exchange(sock, msg)
 
     ask(P.hello_request())
     ask(P.home_request(reset=True, seed=0))

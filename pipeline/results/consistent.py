@@ -12,6 +12,7 @@ no member has run).
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -239,3 +240,30 @@ def split_text(inputs: pd.DataFrame, names: list[str], verdicts: list[str]) -> s
         return ""
     tied = sum(1 for n in names if (s := stump([n])) is not None and s.correct == best.correct)
     return f"{best}; {tied} of {len(names)} inputs separate as well"
+
+
+def publish_match(entry, out_dir: str, files: list[str], members_out: str, member_conf: str,
+                  points_file: str, points_out: str) -> list[Path]:
+    """Copy a collecting run's ``files`` to ``out_dir``, its members' per-seed values to
+    ``members_out`` (stale ones removed) and their override files to ``member_conf``, and
+    its store ``points_file`` to ``points_out``; the files written, the store last."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    done = []
+    for name in files:
+        shutil.copy2(entry.path / name, out / name)
+        done.append(out / name)
+    members, conf = Path(members_out), Path(member_conf)
+    members.mkdir(parents=True, exist_ok=True)
+    conf.mkdir(parents=True, exist_ok=True)
+    for old in members.glob("*.csv"):
+        old.unlink()
+    for src in (entry.path / "members").glob("*.csv"):
+        shutil.copy2(src, members / src.name)
+        done.append(members / src.name)
+    for src in (entry.path / "members").glob("*.yaml"):
+        shutil.copy2(src, conf / src.name)
+    points = Path(points_out)
+    points.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(entry.path / points_file, points)
+    return [*done, points]

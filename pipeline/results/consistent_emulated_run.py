@@ -312,26 +312,11 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
 def publish(entry, cfg: DictConfig) -> list[Path]:
     """Copy the report to ``figures.out_dir``, the store to ``emulated_points_out``, the
     members' values to ``emulated_members_out`` and their files to ``member_conf``."""
-    out = Path(cfg.figures.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    done = []
-    for name in entry.manifest["meta"]["files"]:
-        shutil.copy2(entry.path / name, out / name)
-        done.append(out / name)
-    members, conf = Path(cfg.consistent.emulated_members_out), Path(cfg.consistent.member_conf)
-    members.mkdir(parents=True, exist_ok=True)
-    conf.mkdir(parents=True, exist_ok=True)
-    for old in members.glob("*.csv"):
-        old.unlink()
-    for src in (entry.path / "members").glob("*.csv"):
-        shutil.copy2(src, members / src.name)
-        done.append(members / src.name)
-    for src in (entry.path / "members").glob("*.yaml"):
-        shutil.copy2(src, conf / src.name)
-    points = Path(cfg.consistent.emulated_points_out)
-    points.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(entry.path / entry.manifest["meta"]["points_file"], points)
-    return [*done, points]
+    from pipeline.results.consistent import publish_match
+
+    c, meta = cfg.consistent, entry.manifest["meta"]
+    return publish_match(entry, cfg.figures.out_dir, meta["files"], c.emulated_members_out,
+                         c.member_conf, meta["points_file"], c.emulated_points_out)
 
 
 def main(argv: list[str]) -> str:

@@ -195,24 +195,8 @@ def publish(entry, cfg) -> list[Path]:
         return []
     if meta.get("reading") == "emulated":
         return cer.publish(entry, cfg)
-    out = Path(cfg.figures.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    done = []
-    for name in files:
-        shutil.copy2(entry.path / name, out / name)
-        done.append(out / name)
-    members, conf = Path(cfg.consistent.members_out), Path(cfg.consistent.member_conf)
-    conf.mkdir(parents=True, exist_ok=True)
-    members.mkdir(parents=True, exist_ok=True)
-    for old in members.glob("*.csv"):
-        old.unlink()
-    for src in (entry.path / "members").glob("*.csv"):
-        shutil.copy2(src, members / src.name)
-        done.append(members / src.name)
-    for src in (entry.path / "members").glob("*.yaml"):
-        shutil.copy2(src, conf / src.name)
-    points = Path(cfg.consistent.points_out)
-    points.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(entry.path / points.name, points)
-    done.append(points)
-    return done
+    from pipeline.results import consistent as tables
+
+    c = cfg.consistent
+    return tables.publish_match(entry, cfg.figures.out_dir, files, c.members_out, c.member_conf,
+                                Path(c.points_out).name, c.points_out)
