@@ -187,6 +187,7 @@ def _run(cache, out, obs, *extra, popen=False):
     return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=True)
 
 
+@pytest.mark.slow  # make check: about a minute of design points (make test stays under 10)
 def test_stage_end_to_end_resumes_after_a_kill_and_says_when_nothing_is_consistent(tmp_path):
     data = yaml.safe_load(OBS.read_text())
     data["observations"][0]["z_mm"] = 500.0  # no twin tracks at half a metre
@@ -265,6 +266,7 @@ def test_make_consistent_at_test_sizes_runs_waves_members_and_writes_every_outpu
         assert p.read_bytes() == first[p.name], p.name
 
 
+@pytest.mark.slow  # make check: a member's claim stages at test sizes
 def test_collect_leaves_members_pending_and_reads_committed_ones(tmp_path):
     """``consistent.members_pending``: the collecting run writes the match with no member
     computed, and says which are pending."""

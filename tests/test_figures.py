@@ -43,6 +43,7 @@ def test_missing_stages_are_skipped(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow  # make check: every figure twice (make test draws each once above)
 def test_figures_drawn_side_by_side_are_those_drawn_in_a_row(summaries, tmp_path):
     serial = figures.make_all(summaries, tmp_path / "a", meanwhile=lambda: [Path("t.md")])
     parallel = figures.make_all(summaries, tmp_path / "b", jobs=2,
