@@ -27,6 +27,31 @@
     the square at 0.52 mm (paper 1.22 and 2.14 mm), worse than MADQN (0.38-0.97 mm) as
     the paper finds, but by less (on the square inconclusive: seed 1's policy misses it); the open-loop CC inverse misses both by 3.9-4.0 mm
 
+- experiment: nitinol
+  condition: "square/madqn"
+  metric: rms
+  reason: >-
+    one seed's policy misses the path: seed 1, trained on the tube's one target as the
+    paper trains, tracks the circle but not the square (figures/results.md, seeds that
+    fail a path; readings item 17); the other four seeds track the square as the paper's
+    robot did. The seed mean carries that one policy's hole
+
+- claim: "every shielded RMS < 1 mm"
+  reason: >-
+    the nitinol square's seed 1 (see the nitinol square/madqn row): its policy misses the
+    square, so that seed's largest shielded RMS is over 1 mm and the interval straddles
+    the threshold; every other condition and seed stays under 1 mm
+
+- claim: "MADQN beats KMOC: nitinol square"
+  reason: >-
+    the nitinol square's seed 1 (see the nitinol square/madqn row): four seeds beat KMOC
+    there, the fifth's policy misses the square, so the interval straddles zero
+
+- claim: "MADQN's advantage over KMOC is larger on the nitinol tube: square"
+  reason: >-
+    the nitinol square's seed 1 (see the nitinol square/madqn row): with its policy's
+    miss the tube's seed-mean advantage is not larger than the nylon robot's
+
 - claim: "sim_train: MADQN converges"
   reason: >-
     readings items 2, 4 and 13 (8-output single agent; convergence as the rolling mean of
