@@ -5,6 +5,7 @@
 hosts:
   intel: 2-core Intel Xeon (family 6, model 167)
   amd: 2-core AMD EPYC (family 25, model 1)
+  amd26: 2-core AMD EPYC (family 26, model 2, AVX-512)
 
 # make setup on a fresh clone (s)
 make_setup:
@@ -19,12 +20,16 @@ make_setup:
 cold_figures:
   - {host: intel, commit: d6fd1d1, seconds: 467.7, warm_seconds: 7.0, setup_seconds: 55.9}
   - {host: amd, commit: 18489a0, seconds: 1004.2}
+  # a cold cache (.cache and numba's caches removed) in a working checkout, nothing else
+  # running; the floor: 38.3 TFLOP of updates at 2 x 225.2 GFLOP/s (16-wide FMA peak)
+  - {host: amd26, commit: c71810f, seconds: 392.1, floor_seconds: 85.0}
 
 # make test (pytest -m "not slow", a worker per core) from a fresh clone (s)
 make_test:
   - {host: intel, commit: d51f5e4, seconds: 330, passed: 646}
   - {host: intel, commit: 9e682de, seconds: 318, passed: 666}
   - {host: amd, commit: 4eeea7d, seconds: 614, passed: 759}
+  - {host: amd26, commit: 77c8374, seconds: 450, passed: 954}
 
 # make check (the tests marked slow) on an empty cache: it runs the whole paper first (s)
 make_check:
