@@ -19,19 +19,13 @@ from collections.abc import Iterator
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from madqn.validate import InvalidValue
+from pipeline.engine.validate import schema_keys, unknown_key, validate
 
 # OmegaConf's conversion messages, said as the rule a value breaks
 _CONVERSION = re.compile(r"Value '(?P<value>.*)' of type '\w+' could not be converted to "
                          r"(?P<type>\w+)")
 _TYPE_WORDS = {"Integer": "an integer", "Float": "a number", "Boolean": "true or false",
                "String": "a string"}
-
-
-def schema_keys(cls: type | None) -> list[str]:
-    """The field names of a schema dataclass (empty for a free-form dict)."""
-    if cls is None or not dataclasses.is_dataclass(cls):
-        return []
-    return [f.name for f in dataclasses.fields(cls)]
 
 
 def _agent_kind(cls: type | None) -> str | None:
@@ -41,13 +35,6 @@ def _agent_kind(cls: type | None) -> str | None:
             "AgentConf"):
         return None
     return next((str(f.default) for f in dataclasses.fields(cls) if f.name == "kind"), None)
-
-
-def unknown_key(key: str, keys: list[str]) -> InvalidValue:
-    """The refusal of a key the schema does not know, naming the keys it does."""
-    where = key.rsplit(".", 1)[0] if "." in key else "the configuration"
-    shown = ", ".join(keys[:12]) + (", ..." if len(keys) > 12 else "")
-    return InvalidValue(key, f"is not a key of {where} (keys: {shown})", show_value=False)
 
 
 def _from_omegaconf(cause: Exception) -> InvalidValue | None:
@@ -124,7 +111,6 @@ def compose_checked(overrides: list[str]) -> DictConfig:
 
     from pipeline.engine.cache import ROOT
     from pipeline.engine.config import register
-    from pipeline.engine.validate import validate
 
     _parsed(overrides)
     register()

@@ -13,6 +13,7 @@ first :class:`~madqn.validate.InvalidValue`; ``python -m pipeline`` prints it an
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -79,12 +80,24 @@ def validate(cfg: DictConfig, choices: Mapping[str, Any] | None = None,
                                f"{stage} runs one per seed: run with seeds=1", c["seeds"])
 
 
+def schema_keys(cls: type | None) -> list[str]:
+    """The field names of a schema dataclass (empty for a free-form dict)."""
+    if cls is None or not dataclasses.is_dataclass(cls):
+        return []
+    return [f.name for f in dataclasses.fields(cls)]
+
+
+def unknown_key(key: str, keys: list[str]) -> InvalidValue:
+    """The refusal of a key the schema does not know, naming the keys it does."""
+    where = key.rsplit(".", 1)[0] if "." in key else "the configuration"
+    shown = ", ".join(keys[:12]) + (", ..." if len(keys) > 12 else "")
+    return InvalidValue(key, f"is not a key of {where} (keys: {shown})", show_value=False)
+
+
 def _known_keys(node: DictConfig, key: str) -> None:
     """Every key of a schema node is a field of its dataclass (``+shield.Kmm=1`` passes
     Hydra, which adds the key to the structured node); free-form dicts are left to their
     rules, the agent nodes to :func:`_agents` (which names the kind's parameters)."""
-    from pipeline.engine.checked import schema_keys, unknown_key
-
     fields = schema_keys(OmegaConf.get_type(node))
     for k, child in node.items_ex(resolve=False):
         full = f"{key}.{k}" if key else str(k)
