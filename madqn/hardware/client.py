@@ -38,12 +38,7 @@ from madqn.hardware.guard import (
     stall_budget_s,
     start_guard,
 )
-from madqn.hardware.security import (
-    client_context,
-    is_loopback,
-    normalise_fingerprint,
-    open_link,
-)
+from madqn.hardware.security import client_context, is_loopback, normalise_fingerprint, open_link
 from madqn.plant import DT_S, Observation, Plant, PlantState
 
 log = logging.getLogger("madqn.hardware.client")
