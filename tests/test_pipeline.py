@@ -7,8 +7,9 @@ import pandas as pd
 import pytest
 
 from madqn.record import read_metadata, read_steps
+from pipeline.engine.context import canonical
 from pipeline.engine.runner import Resolver
-from pipeline.results.stage_frames import canonical, from_entry, from_mcap
+from pipeline.results.stage_frames import from_entry, from_mcap
 from tests.conftest import ROOT
 
 TINY = ("seeds=2", "sim_train.episodes=2", "hw_train.episodes=2")

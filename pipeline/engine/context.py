@@ -23,9 +23,24 @@ from pipeline.engine.cache import Entry
 from pipeline.engine.plants import make_plants, plant_source, robot_key
 from pipeline.engine.progress import Progress
 from pipeline.engine.progress import wanted as progress_wanted
-from pipeline.results.stage_frames import canonical
 
 log = logging.getLogger("pipeline")
+
+
+def canonical(df: pd.DataFrame) -> pd.DataFrame:
+    """Fixed column order and dtypes, so frames from parquet and from MCAP compare equal."""
+    out = df.reset_index(drop=True).copy()
+    for c in out.columns:
+        s = out[c]
+        if pd.api.types.is_bool_dtype(s):
+            out[c] = s.astype(bool)
+        elif pd.api.types.is_integer_dtype(s):
+            out[c] = s.astype("int64")
+        elif pd.api.types.is_float_dtype(s):
+            out[c] = s.astype("float64")
+        else:
+            out[c] = s.astype(str)
+    return out[sorted(out.columns)]
 
 
 class TaggedRecorder:

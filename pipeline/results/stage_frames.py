@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.engine.cache import Entry
+from pipeline.engine.context import canonical
 from pipeline.engine.registry import DATA_STAGES  # noqa: F401 - re-exported for readers
 
 
@@ -24,22 +25,6 @@ class Summary:
     steps: pd.DataFrame
     episodes: pd.DataFrame
     meta: dict = field(default_factory=dict)
-
-
-def canonical(df: pd.DataFrame) -> pd.DataFrame:
-    """Fixed column order and dtypes, so frames from parquet and from MCAP compare equal."""
-    out = df.reset_index(drop=True).copy()
-    for c in out.columns:
-        s = out[c]
-        if pd.api.types.is_bool_dtype(s):
-            out[c] = s.astype(bool)
-        elif pd.api.types.is_integer_dtype(s):
-            out[c] = s.astype("int64")
-        elif pd.api.types.is_float_dtype(s):
-            out[c] = s.astype("float64")
-        else:
-            out[c] = s.astype(str)
-    return out[sorted(out.columns)]
 
 
 def with_episode_error(episodes: pd.DataFrame) -> pd.DataFrame:
