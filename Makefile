@@ -92,7 +92,14 @@ robustness: $(STAMP)
 # match), then one collecting run that writes figures/consistent.*, fig_consistent and
 # data/results/members/. Cached per point and member: a killed run resumes.
 CONSISTENT_PROFILE ?= paper
-hm_args = profile=$(CONSISTENT_PROFILE) $(EXTRA)
+# the twin family matched (readings item 23): quasi-static (the twin) or dynamic (MuJoCo)
+FAMILY ?= quasi-static
+family_args_quasi-static :=
+family_args_dynamic := plant=mujoco consistent=dynamic
+ifeq ($(filter $(FAMILY),quasi-static dynamic),)
+$(error FAMILY=$(FAMILY): valid families are quasi-static and dynamic)
+endif
+hm_args = profile=$(CONSISTENT_PROFILE) $(family_args_$(FAMILY)) $(EXTRA)
 hm_launcher = hydra/launcher=$(LAUNCHER) $(launcher_defaults_$(LAUNCHER)) $(LAUNCHER_ARGS)
 consistent: $(STAMP)
 	@set -e; w=1; while :; do \

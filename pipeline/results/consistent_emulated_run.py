@@ -193,21 +193,15 @@ def members(cfg: DictConfig) -> list[dict[str, Any]]:
     out = []
     for k, j in enumerate(chosen, start=1):
         r = own[j - len(seed)]
-        out.append({"id": f"{MEMBER_PREFIX}{k:02d}", "wave": r["wave"], "index": r["index"],
-                    "unit": x[j], "values": r["values"]})
+        out.append({"id": cm.member_id(cfg, MEMBER_PREFIX, k), "wave": r["wave"],
+                    "index": r["index"], "unit": x[j], "values": r["values"]})
     return out
 
 
 def member_yaml(cfg: DictConfig, member: dict[str, Any]) -> str:
     """The member's override file (``+member=<id>`` sets every input), as item 21's."""
-    tree = OmegaConf.create({"consistent": {"member": member["id"]}})
-    for key, v in cm.settings(cfg, member["values"]).items():
-        OmegaConf.update(tree, key, v, force_add=True)
-    head = (f"# @package _global_\n# Member {member['id']} of the consistent twins by "
-            f"emulators, design point {member['index']} of wave {member['wave']} (make "
-            "consistent-emulated; docs/readings.md item 22).\n# Written by the match: any "
-            f"stage runs on it with +member={member['id']}.\n")
-    return head + OmegaConf.to_yaml(tree)
+    return cm.member_yaml(cfg, member, of="the consistent twins by emulators,",
+                          make="make consistent-emulated; docs/readings.md item 22")
 
 
 def member_cfg(cfg: DictConfig, member: dict[str, Any]) -> DictConfig:
@@ -233,7 +227,7 @@ def members_command(cfg: DictConfig) -> list[str]:
     folder = Path(cfg.consistent.member_conf)
     folder.mkdir(parents=True, exist_ok=True)
     chosen = members(cfg)
-    for old in folder.glob(f"{MEMBER_PREFIX}[0-9]*.yaml"):
+    for old in folder.glob(f"{cm.member_id(cfg, MEMBER_PREFIX, 0)[:-2]}[0-9]*.yaml"):
         old.unlink()
     for m in chosen:
         (folder / f"{m['id']}.yaml").write_text(member_yaml(cfg, m))

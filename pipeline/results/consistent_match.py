@@ -27,8 +27,28 @@ from madqn import history_match as hm
 from pipeline.engine.cache import ROOT
 
 
+def dynamic_family(cfg: DictConfig) -> bool:
+    """Whether ``cfg`` matches the dynamic family (readings item 23, ``consistent=dynamic``:
+    inputs of the twin in MuJoCo), which runs on ``plant=mujoco`` only."""
+    dynamic = any(str(k).startswith("plant.dynamic.") for spec in cfg.consistent.inputs.values()
+                  for k in spec["keys"])
+    if dynamic != (cfg.plant.kind == "mujoco"):
+        raise ValueError("the dynamic family's match runs on the dynamic twin: give both "
+                         "plant=mujoco and consistent=dynamic, or neither "
+                         f"(plant.kind={cfg.plant.kind}, consistent inputs "
+                         f"{'with' if dynamic else 'without'} plant.dynamic)")
+    return dynamic
+
+
+def member_id(cfg: DictConfig, base: str, k: int) -> str:
+    """Member ``k``'s id (``base`` the reading's letter, m or e): ``d`` before it on the
+    dynamic family, so both families' override files live in conf/member/."""
+    return f"{'d' if dynamic_family(cfg) else ''}{base}{k:02d}"
+
+
 def inputs(cfg: DictConfig) -> list[hm.Input]:
     """The match's inputs, in the config's order."""
+    dynamic_family(cfg)  # a family on the wrong plant fails before anything runs
     out = []
     for name, spec in cfg.consistent.inputs.items():
         out.append(hm.Input(str(name), float(spec.low), float(spec.high),
@@ -57,6 +77,10 @@ def settings(cfg: DictConfig, values: dict[str, float]) -> dict[str, Any]:
             v = [round(math.sin(a), 12), round(math.cos(a), 12), 0.0]
         for key in spec["keys"]:
             out[str(key)] = v
+    for spec in cfg.consistent.inputs.values():  # a numerics rule (consistent=dynamic)
+        rule = spec.get("fine_step")
+        if rule and all(float(values[n]) < float(lim) for n, lim in rule["below"].items()):
+            out.update({str(k): v for k, v in rule["set"].items()})
     return out
 
 
@@ -240,20 +264,23 @@ def members(cfg: DictConfig) -> list[dict[str, Any]]:
     for k, j in enumerate(chosen, start=1):
         wave, index, u = rows[j]
         values = hm.to_values(ins, u)[0]
-        out.append({"id": f"m{k:02d}", "wave": int(wave), "index": int(index), "unit": u,
+        out.append({"id": member_id(cfg, "m", k), "wave": int(wave), "index": int(index), "unit": u,
                     "values": {inp.name: float(v) for inp, v in zip(ins, values, strict=True)}})
     return out
 
 
-def member_yaml(cfg: DictConfig, member: dict[str, Any]) -> str:
-    """The member's Hydra override file: ``+member=<id>`` sets every input."""
+def member_yaml(cfg: DictConfig, member: dict[str, Any],
+                of: str = "the consistent twins,", make: str = "make consistent; "
+                "docs/readings.md item 21") -> str:
+    """The member's Hydra override file: ``+member=<id>`` sets every input (``of`` and
+    ``make``: the reading, for its header)."""
     tree = OmegaConf.create({"consistent": {"member": member["id"]}})
     for key, v in settings(cfg, member["values"]).items():
         OmegaConf.update(tree, key, v, force_add=True)
-    head = (f"# @package _global_\n# Member {member['id']} of the consistent twins, design "
-            f"point {member['index']} of wave {member['wave']} (make consistent; "
-            "docs/readings.md item 21).\n# Written by the match: any stage runs on it with "
-            f"+member={member['id']}.\n")
+    family = "plant=mujoco consistent=dynamic " if dynamic_family(cfg) else ""
+    head = (f"# @package _global_\n# Member {member['id']} of {of} design point "
+            f"{member['index']} of wave {member['wave']} ({make}).\n# Written by the match: "
+            f"any stage runs on it with {family}+member={member['id']}.\n")
     return head + OmegaConf.to_yaml(tree)
 
 
@@ -271,7 +298,7 @@ def write_members(cfg: DictConfig) -> list[str]:
     folder = Path(cfg.consistent.member_conf)
     folder.mkdir(parents=True, exist_ok=True)
     chosen = members(cfg)
-    for old in folder.glob("m[0-9]*.yaml"):
+    for old in folder.glob(f"{member_id(cfg, 'm', 0)[:-2]}[0-9]*.yaml"):
         old.unlink()
     for m in chosen:
         (folder / f"{m['id']}.yaml").write_text(member_yaml(cfg, m))
