@@ -147,10 +147,10 @@ def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     assert row["consistent_split"].startswith("noise_mm <= 0.1: contradicted, above: holds")
     assert row["consistent_split"].endswith("; 1 of 1 inputs separate as well")
     assert row["consistent_tally"] == "1 holds, 0 inconclusive, 1 contradicted"
-    shown = consistent.section(claims2)
+    shown = tables.consistent_section(claims2)
     assert len(shown) == (claims2["counted"] == "claim").sum()
     assert shown.set_index("statement").loc[claim, "consistent twins"] == "depends"
-    assert consistent.section(same_claims) is None
+    assert tables.consistent_section(same_claims) is None
     assert list(row[["verdict_m01", "verdict_m02"]]) == ["contradicted", "holds"]
     lines = tables.consistent_lines(claims2)
     assert any(line.startswith("- m02: ") and " hold, " in line for line in lines)
@@ -160,8 +160,8 @@ def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     np.testing.assert_allclose(rows2["consistent_low"], rows2["reproduced"], equal_nan=True)
     np.testing.assert_allclose(rows2["consistent_high"], rows2["reproduced"], equal_nan=True)
     # the headline over the members: the one that depends, the rest as on the twin
-    assert consistent.count_line(same_claims) is None
-    line = consistent.count_line(claims2)
+    assert tables.consistent_count_line(same_claims) is None
+    line = tables.consistent_count_line(claims2)
     counted = claims2[claims2["counted"] == "claim"]
     n_depends = int((counted["verdict_consistent"] == "depends").sum())
     assert line.startswith("Over the consistent twins (2 of 2 members run): ")

@@ -23,7 +23,9 @@ from omegaconf import DictConfig
 from madqn import history_match as hm
 from pipeline.results import consistent_match as cm
 
-MEMBERS_FILE = "members.csv"
+# the members' index is read through this module too (the consistent stage)
+from pipeline.results.consistent_match import MEMBERS_FILE, committed_members  # noqa: F401
+
 VERDICTS = ("holds", "contradicted", "inconclusive")
 ROW_KEY = ["experiment", "condition", "metric"]
 PINNED_BELOW = 0.5  # an input whose consistent points span under half its range is pinned
@@ -62,20 +64,6 @@ def member_inputs(cfg: DictConfig, chosen: list[dict],
                           "stage_keys": done.get(m["id"], ""), **m["values"],
                           **{f"unit_{inp.name}": float(m["unit"][j])
                              for j, inp in enumerate(ins)}} for m in chosen])
-
-
-def committed_members(members_dir: Path) -> dict[str, tuple[str, Path]]:
-    """The members whose per-seed values are committed under ``members_dir`` (root-relative
-    unless absolute): id -> (its stage-keys digest, its per-seed csv)."""
-    folder = members_dir if members_dir.is_absolute() else cm.ROOT / members_dir
-    index = folder / MEMBERS_FILE
-    if not index.exists():
-        return {}
-    table = pd.read_csv(index, dtype={"stage_keys": str}, keep_default_na=False)
-    if "stage_keys" not in table:
-        return {}
-    return {str(r.id): (str(r.stage_keys), folder / f"{r.id}.csv")
-            for r in table.itertuples() if r.stage_keys and (folder / f"{r.id}.csv").exists()}
 
 
 def member_per_seed(summaries) -> pd.DataFrame:
@@ -143,39 +131,6 @@ def reading(cfg: DictConfig, waves: list[hm.Wave], chosen: list[dict],
                   f"the verdict over the consistent twins reads {len(chosen) - len(pending)} "
                   f"of the {len(chosen)} members (`make consistent` runs the rest)."]
     return "\n".join(lines) + "\n"
-
-
-def count_line(claims: pd.DataFrame) -> str | None:
-    """The headline over the consistent twins: of the counted statements, how many hold,
-    are inconclusive or contradicted on every member, depend on it, or are not judged
-    over seeds on some member; None when no member has run."""
-    if "verdict_consistent" not in claims:
-        return None
-    counted = claims[claims["counted"] == "claim"]
-    by = counted["verdict_consistent"].fillna("").astype(str).value_counts()
-    parts = [f"{by.get(f'{v} on every member', 0)} {said} on every member" for v, said in
-             (("holds", "hold"), ("inconclusive", "inconclusive"),
-              ("contradicted", "contradicted"))]
-    parts.append(f"{by.get('depends', 0)} depend on the member")
-    if by.get("", 0):
-        # a '-' on some member, or no value: a member's committed per-seed file that
-        # predates the statement (it gains one when the member's stages are collected again)
-        parts.append(f"{by['']} not judged on every member")
-    members = str(counted["consistent_members"].iloc[0]) if len(counted) else "0"
-    return (f"Over the consistent twins ({members} members run): " + ", ".join(parts)
-            + f" (of {len(counted)})")
-
-
-def section(claims: pd.DataFrame) -> pd.DataFrame | None:
-    """The counted statements over the consistent twins, as ``results.md`` shows them
-    (None when no member has run)."""
-    if "verdict_consistent" not in claims:
-        return None
-    counted = claims[claims["counted"] == "claim"]
-    return pd.DataFrame({"statement": counted["claim"], "default twin": counted["verdict"],
-                         "consistent twins": counted["verdict_consistent"],
-                         "members": counted["consistent_tally"],
-                         "split (readings item 21)": counted["consistent_split"]})
 
 
 def _verdict_over(verdicts: list[str]) -> str:

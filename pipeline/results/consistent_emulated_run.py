@@ -222,8 +222,6 @@ def shrink_stop(c: DictConfig) -> float:
 def members_command(cfg: DictConfig) -> list[str]:
     """Write the members' override files to ``consistent.member_conf`` (this reading's
     stale ones removed); the ids of those not committed with their stage keys now."""
-    from pipeline.results.consistent import committed_members
-
     folder = Path(cfg.consistent.member_conf)
     folder.mkdir(parents=True, exist_ok=True)
     chosen = members(cfg)
@@ -231,7 +229,7 @@ def members_command(cfg: DictConfig) -> list[str]:
         old.unlink()
     for m in chosen:
         (folder / f"{m['id']}.yaml").write_text(member_yaml(cfg, m))
-    committed = committed_members(Path(cfg.consistent.emulated_members_out))
+    committed = cm.committed_members(Path(cfg.consistent.emulated_members_out))
     return [m["id"] for m in chosen if committed.get(m["id"], ("",))[0]
             != cm.keys_digest(cm.member_keys(member_cfg(cfg, m)))]
 
@@ -240,8 +238,6 @@ def collect_key(cfg: DictConfig, cached_member) -> dict:
     """The collecting run's key: every point's key, every member's stage keys, the code;
     with ``members_pending``, which members it can read (``cached_member(cfg)``: whether
     a member's claim stages are all cached)."""
-    from pipeline.results.consistent import committed_members
-
     code = source_fingerprint(tuple(f"pipeline/results/{m}.py" for m in (
         "consistent_emulated", "consistent_emulated_report", "consistent_emulated_run",
         "emulator", "implausibility", "sobol", "consistent", "consistent_match", "paper",
@@ -251,7 +247,7 @@ def collect_key(cfg: DictConfig, cached_member) -> dict:
     out = {"reading": "emulated", "seed": [r["key"] for r in seed_rows(cfg)],
            "points": [r["key"] for r in history(cfg)], "code": code, "members": keys}
     if bool(cfg.consistent.members_pending):
-        committed = committed_members(Path(cfg.consistent.emulated_members_out))
+        committed = cm.committed_members(Path(cfg.consistent.emulated_members_out))
         out["available"] = sorted(i for i, c in cfgs.items() if cached_member(c) or
                                   committed.get(i, ("",))[0] == cm.keys_digest(keys[i]))
     return out
@@ -271,7 +267,7 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
     points.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows))
     member_dir = workdir / "members"
     member_dir.mkdir()
-    committed = tables.committed_members(Path(cfg.consistent.emulated_members_out))
+    committed = cm.committed_members(Path(cfg.consistent.emulated_members_out))
     done: dict[str, str] = {}
     for m in chosen:
         mcfg = member_cfg(cfg, m)
@@ -287,7 +283,7 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
             tables.member_per_seed(summaries).to_csv(out, index=False)
         done[m["id"]] = digest
     if chosen:
-        tables.member_inputs(cfg, chosen, done).to_csv(member_dir / tables.MEMBERS_FILE,
+        tables.member_inputs(cfg, chosen, done).to_csv(member_dir / cm.MEMBERS_FILE,
                                                        index=False)
     s, seed = setup(cfg), seed_rows(cfg)
     x, rms, source = _as_runs(s, seed + rows, [0] * len(seed) + [r["wave"] for r in rows])

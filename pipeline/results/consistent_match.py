@@ -20,11 +20,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import yaml
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from madqn import history_match as hm
 from pipeline.engine.cache import ROOT
+
+MEMBERS_FILE = "members.csv"  # the members' inputs and stage keys, beside their csv files
 
 
 def dynamic_family(cfg: DictConfig) -> bool:
@@ -315,11 +318,23 @@ def member_keys(cfg: DictConfig) -> dict[str, str]:
     return {s: resolver.key(s) for s in CLAIM_STAGES}
 
 
+def committed_members(members_dir: Path) -> dict[str, tuple[str, Path]]:
+    """The members whose per-seed values are committed under ``members_dir`` (root-relative
+    unless absolute): id -> (its stage-keys digest, its per-seed csv)."""
+    folder = members_dir if members_dir.is_absolute() else ROOT / members_dir
+    index = folder / MEMBERS_FILE
+    if not index.exists():
+        return {}
+    table = pd.read_csv(index, dtype={"stage_keys": str}, keep_default_na=False)
+    if "stage_keys" not in table:
+        return {}
+    return {str(r.id): (str(r.stage_keys), folder / f"{r.id}.csv")
+            for r in table.itertuples() if r.stage_keys and (folder / f"{r.id}.csv").exists()}
+
+
 def members_to_run(cfg: DictConfig) -> list[str]:
     """The ids of the members whose per-seed values are not committed with the keys their
     claim stages have now."""
-    from pipeline.results.consistent import committed_members
-
     committed = committed_members(Path(cfg.consistent.members_out))
     return [m["id"] for m in members(cfg) if committed.get(m["id"], ("",))[0]
             != keys_digest(member_keys(member_cfg(cfg, m)))]

@@ -15,7 +15,6 @@ from collections.abc import Mapping
 
 import pandas as pd
 
-from pipeline.results.consistent import count_line as consistent_count
 from pipeline.results.one_run import headline_note
 from pipeline.results.report_assets import (
     CSS,
@@ -40,6 +39,7 @@ from pipeline.results.report_parts import (
     robustness_section,
     text,
 )
+from pipeline.results.tables import consistent_count_line as consistent_count
 
 CLAIM_ORDER = ("holds", "inconclusive", "contradicted")
 ROW_ORDER = ("reproduced", "deviates", "inconclusive", "contradicted")

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipeline.results import consistent
 from pipeline.results.verdict import CLAIM_VERDICTS, VERDICTS
 
 HOST_MARK = "measured compute"  # in a claim's name: its values are this host's wall clock
@@ -70,7 +69,7 @@ def basis_of(frame: pd.DataFrame) -> pd.Series:
 
 def consistent_lines(claims: pd.DataFrame) -> list[str]:
     """results.md's section on the verdict per statement over the consistent twins."""
-    table = consistent.section(claims)
+    table = consistent_section(claims)
     if table is None:
         return []
     counted = claims[claims["counted"] == "claim"]
@@ -230,7 +229,7 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
     judged = ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS)
     md_parts = ["# Results: the paper's statements and numbers, reproduced", "",
                 headline, "", *[f"- {line}" for line in reading_counts(claims)],
-                *([f"- {c}"] if (c := consistent.count_line(claims)) else []), "",
+                *([f"- {c}"] if (c := consistent_count_line(claims)) else []), "",
                 claim_line, "", *note_lines(rows, claims),
                 markdown_table(claims_display(claims)), "",
                 *consistent_lines(claims), *seed_outliers.lines(seeds),
@@ -252,3 +251,36 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
         tex_table(claims_display(claims), "The paper's statements", "llcllllp{0.3\\linewidth}ll"),
     ]) + "\n")
     return [csv, claims_csv, md, tex, *extra]
+
+
+def consistent_count_line(claims: pd.DataFrame) -> str | None:
+    """The headline over the consistent twins: of the counted statements, how many hold,
+    are inconclusive or contradicted on every member, depend on it, or are not judged
+    over seeds on some member; None when no member has run."""
+    if "verdict_consistent" not in claims:
+        return None
+    counted = claims[claims["counted"] == "claim"]
+    by = counted["verdict_consistent"].fillna("").astype(str).value_counts()
+    parts = [f"{by.get(f'{v} on every member', 0)} {said} on every member" for v, said in
+             (("holds", "hold"), ("inconclusive", "inconclusive"),
+              ("contradicted", "contradicted"))]
+    parts.append(f"{by.get('depends', 0)} depend on the member")
+    if by.get("", 0):
+        # a '-' on some member, or no value: a member's committed per-seed file that
+        # predates the statement (it gains one when the member's stages are collected again)
+        parts.append(f"{by['']} not judged on every member")
+    members = str(counted["consistent_members"].iloc[0]) if len(counted) else "0"
+    return (f"Over the consistent twins ({members} members run): " + ", ".join(parts)
+            + f" (of {len(counted)})")
+
+
+def consistent_section(claims: pd.DataFrame) -> pd.DataFrame | None:
+    """The counted statements over the consistent twins, as ``results.md`` shows them
+    (None when no member has run)."""
+    if "verdict_consistent" not in claims:
+        return None
+    counted = claims[claims["counted"] == "claim"]
+    return pd.DataFrame({"statement": counted["claim"], "default twin": counted["verdict"],
+                         "consistent twins": counted["verdict_consistent"],
+                         "members": counted["consistent_tally"],
+                         "split (readings item 21)": counted["consistent_split"]})
