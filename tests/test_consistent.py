@@ -134,6 +134,17 @@ def test_split_text_counts_the_inputs_that_separate_as_well():
     assert consistent.split_text(inputs, ["a"], ["holds"] * 4) == ""
 
 
+def test_a_split_is_a_seeds_failure_when_it_goes_with_the_failing_members():
+    """Readings item 22's cause of a split: set aside the members with a seed failing a
+    path of the statement's stage; one verdict left, several, or none."""
+    cause = consistent.split_cause
+    assert cause([set(), set(), {"payload"}], ["holds", "holds", "contradicted"]) == \
+        "a seed's policy failure"
+    assert cause([set(), set(), {"payload"}], ["holds", "contradicted", "holds"]) == \
+        "the members' physics"
+    assert cause([{"payload"}, {"nitinol"}], ["holds", "contradicted"]).startswith("undecided")
+
+
 def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     from pipeline.results import rederive
 
@@ -147,6 +158,7 @@ def test_extend_adds_the_verdict_over_members_and_the_ranges(tmp_path):
     assert row["consistent_split"].startswith("noise_mm <= 0.1: contradicted, above: holds")
     assert row["consistent_split"].endswith("; 1 of 1 inputs separate as well")
     assert row["consistent_tally"] == "1 holds, 0 inconclusive, 1 contradicted"
+    assert row["consistent_cause"] == "the members' physics"  # no seed fails a path
     shown = tables.consistent_section(claims2)
     assert len(shown) == (claims2["counted"] == "claim").sum()
     assert shown.set_index("statement").loc[claim, "consistent twins"] == "depends"

@@ -183,6 +183,11 @@ def test_make_consistent_emulated_runs_waves_members_and_the_collect(tmp_path):
     for m in ("e01", "e02"):
         assert (tmp_path / "member" / f"{m}.yaml").read_text().startswith("# @package _global_")
         assert len((out / "members" / f"{m}.csv").read_text().splitlines()) > 1
+    md = (out / "consistent_emulated.md").read_text()
+    head = md.split("## Headline", 1)[1].split("\n## ", 1)[0]
+    assert "- With emulators (readings item 22): 3 runs of its own in " in head
+    assert "- Over the consistent twins by emulators (2 of 2 members run): " in head
+    assert "\n## Over the consistent twins by emulators\n" in md  # the members' section
     names = ("points.jsonl", "consistent_emulated.csv", "members/e01.csv")
     first = {n: (out / n).read_bytes() for n in names}
     again = make("cache2")

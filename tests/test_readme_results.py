@@ -68,6 +68,19 @@ def test_the_readme_headline_and_its_kmoc_lines_are_the_tables():
         assert line in readme, f"the README lacks results.md's line {line!r}"
 
 
+def test_the_readme_gives_the_emulated_matchs_headline():
+    """readings item 22's headline lines (figures/consistent_emulated.md, section Headline:
+    the region, the verdict over its members, the default twin's implausibility) are the
+    README's, word for word."""
+    md = (ROOT / "figures" / "consistent_emulated.md").read_text()
+    head = md.split("\n## Headline\n", 1)[1].split("\n## ", 1)[0]
+    lines = [" ".join(line[2:].split()) for line in head.splitlines() if line.startswith("- ")]
+    assert lines and lines[0].startswith("With emulators (readings item 22)")
+    readme = _readme()
+    for line in lines:
+        assert line in readme, f"the README lacks consistent_emulated.md's line {line!r}"
+
+
 def _history() -> dict[str, str]:
     """The rule history's table (docs/readings.md, "When each rule was set", the rules of
     the verdict): each rule's first cell -> its answer to "numbers under it committed

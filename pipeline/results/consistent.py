@@ -143,7 +143,7 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
     """``rows`` with ``consistent_low``/``consistent_high`` and ``claims`` with
     ``verdict_consistent``/``consistent_split`` from the members under ``members_dir``
     (unchanged when no member has run)."""
-    from pipeline.results import rederive
+    from pipeline.results import rederive, seed_outliers
 
     index = members_dir / MEMBERS_FILE
     inputs = pd.read_csv(index) if index.exists() else pd.DataFrame()
@@ -153,8 +153,11 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
     rows, claims = rows.copy(), claims.copy()
     rows["consistent_low"] = rows["consistent_high"] = np.nan
     claims["verdict_consistent"] = claims["consistent_tally"] = claims["consistent_split"] = ""
+    claims["consistent_cause"] = ""
     claims["consistent_members"] = f"{len(ids)} of {len(inputs)}"
-    derived = {i: rederive.rederive(pd.read_csv(members_dir / f"{i}.csv")) for i in ids}
+    per_seed = {i: pd.read_csv(members_dir / f"{i}.csv") for i in ids}
+    derived = {i: rederive.rederive(t) for i, t in per_seed.items()}
+    failing = {i: set(seed_outliers.outliers(t)["stage"]) for i, t in per_seed.items()}
     reproduced = pd.concat([r.drop_duplicates(ROW_KEY).set_index(ROW_KEY)["reproduced"].rename(i)
                             for i, (r, _) in derived.items()], axis=1)
     lo, hi = reproduced.min(axis=1), reproduced.max(axis=1)
@@ -179,7 +182,21 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
         if len(set(verdicts)) > 1:
             claims.loc[claims.index[k], "consistent_split"] = split_text(inputs, names,
                                                                         verdicts)
+            stages = {p.strip() for p in str(claims.iloc[k].get("stage", "")).split(",")}
+            claims.loc[claims.index[k], "consistent_cause"] = split_cause(
+                [stages & failing[i] for i in ids], verdicts)
     return rows, claims
+
+
+def split_cause(failing: list[set[str]], verdicts: list[str]) -> str:
+    """What a member split depends on (readings item 22): each member's stages of the
+    statement with a seed that fails a path (``failing``) and its verdict. Without the
+    members that have such a seed, one verdict left: a seed's policy failure; several:
+    the members' physics; none left: undecided."""
+    left = {v for f, v in zip(failing, verdicts, strict=True) if not f}
+    if not left:
+        return "undecided (every member has a seed that fails a path there)"
+    return "a seed's policy failure" if len(left) == 1 else "the members' physics"
 
 
 def split_text(inputs: pd.DataFrame, names: list[str], verdicts: list[str]) -> str:

@@ -27,14 +27,55 @@ def _item21_waves(path: Path) -> np.ndarray:
                      if line.strip()])
 
 
+TITLE = "the consistent twins by emulators"  # the members' headline and section
+
+
+def headline(s, source: np.ndarray, waves: list, i_twin: np.ndarray, pass_twin: dict,
+             claims: pd.DataFrame | None) -> list[str]:
+    """The report's headline lines (the README quotes them): the region the last wave
+    left, the verdict over the members (when any has run), the default twin's measures."""
+    from pipeline.results.tables import consistent_count_line
+
+    last = waves[-1]
+    f0, lo, hi = last.fractions["union"]
+    per_rho = ", ".join(f"{k.removeprefix('rho=')}: {v[0]:.2g}"
+                        for k, v in last.fractions.items() if k != "union")
+    kept = last.unit[last.result.kept]
+    spans = imp.interval_span(kept) if len(kept) else np.full(len(s.inputs), np.nan)
+    said = {r: [inp.name for inp, sp in zip(s.inputs, spans, strict=True)
+                if imp.reads(sp) == r] for r in ("narrowed", "pinned")}
+    stop = last.stop or "not stopped"
+    n_waves = len(waves)
+    lines = [f"With emulators (readings item 22): {int((source > 0).sum())} runs of its own "
+             f"in {n_waves} wave{'s' * (n_waves != 1)} beside item 21's "
+             f"{int((source == 0).sum())} ({stop}); "
+             f"the region left is {f0:.2g} of the prior [{lo:.2g}, {hi:.2g}] at some rho "
+             f"(rho {per_rho}); narrowed: {', '.join(said['narrowed']) or 'none'}; pinned: "
+             f"{', '.join(said['pinned']) or 'none'}."]
+    count = consistent_count_line(claims, TITLE) if claims is not None else None
+    if count:
+        lines.append(count)
+    worst = int(np.argmax(i_twin[0]))
+    out = [f"{r:g}" for r in imp.RHOS if not pass_twin[r][0]]
+    pair = ("ruled out at every rho" if len(out) == len(imp.RHOS) else
+            f"ruled out at rho {', '.join(out)} only" if out else "passing at every rho")
+    lines.append(f"The default twin: I_max {i_twin[0, worst]:.2f} on {s.ids[worst]} (the cut "
+                 f"is {imp.CUT:g}); by the pair measure (cut {imp.JOINT_CUT:.2f}) {pair}.")
+    return lines
+
+
 def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: list,
-          twin: list[np.ndarray], out: Path, points: Path) -> str:
+          twin: list[np.ndarray], out: Path, points: Path,
+          claims: pd.DataFrame | None = None) -> str:
     """Write the report's markdown and csv at ``out`` (.md, .csv); return its summary.
 
     s: the match's Setup; x (p, d), rms [(p, n)], source (p,) the committed runs; waves
     the match's waves; twin [(1, n)] the default twin's per-seed RMS per observation;
-    points item 21's points file (its waves).
+    points item 21's points file (its waves); claims the default twin's statements with
+    the verdict over this reading's members (None before any has run).
     """
+    from pipeline.results.tables import consistent_lines
+
     names = [inp.name for inp in s.inputs]
     rows: list[dict] = []
 
@@ -57,6 +98,8 @@ def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: li
 
     # the default twin, from its own seeds
     i_tw, m_tw, pass_tw = imp.run_implausibility(s.z, twin, s.var_obs, s.var_disc, s.pairs)
+    md += ["## Headline", "", *(f"- {line}" for line in headline(s, source, waves, i_tw,
+                                                                pass_tw, claims)), ""]
     worst = int(np.argmax(i_tw[0]))
     md += ["## The default twin", "",
            "Its KMOC runs (data/results/per_seed.csv, 5 seeds), item 21's I and the pair's M:",
@@ -146,6 +189,8 @@ def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: li
                                          f"{table[i, j, 4]:.2f})" for i in top)
                                  or "no input reaches T 0.05"))
     md.append("")
+    if claims is not None:
+        md += consistent_lines(claims, TITLE, "this reading (its members e01, ...)")
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".md").write_text("\n".join(md))
     pd.DataFrame(rows).to_csv(out.with_suffix(".csv"), index=False, float_format="%.6g")

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import yaml
 from omegaconf import DictConfig, OmegaConf, open_dict
 from threadpoolctl import threadpool_limits
@@ -33,6 +34,7 @@ from pipeline.results import consistent_match as cm
 READINGS = ("item21", "emulated")
 REPORT = "consistent_emulated"  # the report's file stem in figures.out_dir
 MEMBER_PREFIX = "e"
+DEFAULT_PER_SEED = ROOT / "data" / "results" / "per_seed.csv"  # the default twin's run
 
 
 def emulated(cfg: DictConfig) -> bool:
@@ -241,11 +243,12 @@ def collect_key(cfg: DictConfig, cached_member) -> dict:
     code = source_fingerprint(tuple(f"pipeline/results/{m}.py" for m in (
         "consistent_emulated", "consistent_emulated_report", "consistent_emulated_run",
         "emulator", "implausibility", "sobol", "consistent", "consistent_match", "paper",
-        "claims", "claim_checks", "verdict", "rederive")))
+        "claims", "claim_checks", "verdict", "rederive", "tables", "seed_outliers")))
     cfgs = {m["id"]: member_cfg(cfg, m) for m in members(cfg)}
     keys = {i: cm.member_keys(c) for i, c in cfgs.items()}
     out = {"reading": "emulated", "seed": [r["key"] for r in seed_rows(cfg)],
-           "points": [r["key"] for r in history(cfg)], "code": code, "members": keys}
+           "points": [r["key"] for r in history(cfg)], "code": code, "members": keys,
+           "default_per_seed": hashlib.sha256(DEFAULT_PER_SEED.read_bytes()).hexdigest()}
     if bool(cfg.consistent.members_pending):
         committed = cm.committed_members(Path(cfg.consistent.emulated_members_out))
         out["available"] = sorted(i for i, c in cfgs.items() if cached_member(c) or
@@ -285,6 +288,7 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
     if chosen:
         tables.member_inputs(cfg, chosen, done).to_csv(member_dir / cm.MEMBERS_FILE,
                                                        index=False)
+    claims = member_claims(member_dir) if done else None
     s, seed = setup(cfg), seed_rows(cfg)
     x, rms, source = _as_runs(s, seed + rows, [0] * len(seed) + [r["wave"] for r in rows])
     c = cfg.consistent
@@ -292,11 +296,20 @@ def collect(cfg: DictConfig, workdir: Path, ensure_member, cached_member) -> dic
         waves = ce.match(s, x, rms, source, n_design=int(c.points_per_wave),
                          max_waves=int(c.max_waves), shrink_stop=shrink_stop(c))
         write(s, x, rms, source, waves, ce.default_twin(s), workdir / REPORT,
-              _path(c.points_out))
+              _path(c.points_out), claims)
     return {"files": [f"{REPORT}.md", f"{REPORT}.csv"], "reading": "emulated",
             "points_file": points.name, "members": [m["id"] for m in chosen],
             "members_done": sorted(done),
             "members_pending": sorted({m["id"] for m in chosen} - set(done))}
+
+
+def member_claims(member_dir: Path) -> pd.DataFrame:
+    """The default twin's statements (its committed per-seed values, ``DEFAULT_PER_SEED``)
+    with the verdict over the members under ``member_dir``, as item 21 defines it."""
+    from pipeline.results import consistent, rederive
+
+    rows, claims = rederive.rederive(pd.read_csv(DEFAULT_PER_SEED))
+    return consistent.extend(rows, claims, member_dir)[1]
 
 
 def publish(entry, cfg: DictConfig) -> list[Path]:

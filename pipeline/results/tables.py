@@ -67,21 +67,26 @@ def basis_of(frame: pd.DataFrame) -> pd.Series:
     return frame["basis"].fillna("") if "basis" in frame else pd.Series("", frame.index)
 
 
-def consistent_lines(claims: pd.DataFrame) -> list[str]:
-    """results.md's section on the verdict per statement over the consistent twins."""
+def consistent_lines(claims: pd.DataFrame, title: str = "the consistent twins",
+                     match: str = "the history match (figures/consistent.md, readings "
+                     "item 21)") -> list[str]:
+    """The section on the verdict per statement over a match's members (results.md's over
+    item 21's; ``title`` and ``match`` name another's)."""
     table = consistent_section(claims)
     if table is None:
         return []
     counted = claims[claims["counted"] == "claim"]
     members = [c.removeprefix("verdict_") for c in claims.columns
                if c.startswith("verdict_") and c != "verdict_consistent"]
-    return ["## Over the consistent twins", "",
-            "Each member of the history match (figures/consistent.md, readings item 21) "
-            "judged as the default twin is:", "",
+    return [f"## Over {title}", "",
+            f"Each member of {match} judged as the default twin is:", "",
             *[f"- {m}: {count_line(counted[f'verdict_{m}'])}" for m in members], "",
             "Each counted statement over the members: how many give each verdict, and for "
             "\"depends\" the stump that best separates them, with how many inputs, each "
-            "alone, separate them as well (the stump names a mechanism only when few do).",
+            "alone, separate them as well (the stump names a mechanism only when few do), "
+            "and its cause (readings item 22): a seed's policy failure when the members "
+            "left, once those with a seed that fails a path of the statement's stage are set "
+            "aside, agree; the members' physics when they still split.",
             "", markdown_table(table), ""]
 
 
@@ -253,7 +258,8 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
     return [csv, claims_csv, md, tex, *extra]
 
 
-def consistent_count_line(claims: pd.DataFrame) -> str | None:
+def consistent_count_line(claims: pd.DataFrame,
+                          title: str = "the consistent twins") -> str | None:
     """The headline over the consistent twins: of the counted statements, how many hold,
     are inconclusive or contradicted on every member, depend on it, or are not judged
     over seeds on some member; None when no member has run."""
@@ -270,7 +276,7 @@ def consistent_count_line(claims: pd.DataFrame) -> str | None:
         # predates the statement (it gains one when the member's stages are collected again)
         parts.append(f"{by['']} not judged on every member")
     members = str(counted["consistent_members"].iloc[0]) if len(counted) else "0"
-    return (f"Over the consistent twins ({members} members run): " + ", ".join(parts)
+    return (f"Over {title} ({members} members run): " + ", ".join(parts)
             + f" (of {len(counted)})")
 
 
@@ -283,4 +289,5 @@ def consistent_section(claims: pd.DataFrame) -> pd.DataFrame | None:
     return pd.DataFrame({"statement": counted["claim"], "default twin": counted["verdict"],
                          "consistent twins": counted["verdict_consistent"],
                          "members": counted["consistent_tally"],
-                         "split (readings item 21)": counted["consistent_split"]})
+                         "split (readings item 21)": counted["consistent_split"],
+                         "cause (readings item 22)": counted["consistent_cause"]})
