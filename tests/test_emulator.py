@@ -58,6 +58,30 @@ def test_loo_closed_form_and_known_function():
     assert np.max(np.abs(mean_mm / f(test) - 1)) < 0.05
 
 
+def test_a_kept_fit_gives_the_same_posterior_bit_for_bit(tmp_path):
+    """The memo of fitted hyperparameters: the second fit reads them and its posterior,
+    predictions and LOO errors are the first's (and the unmemoised fit's), bit for bit."""
+    rng = np.random.default_rng(3)
+    x = rng.random((40, 3))
+    rms = np.exp(np.sin(3 * x[:, :1]) + x[:, 1:2]) * (1 + 0.05 * rng.standard_normal((40, 5)))
+    fresh = em.fit(x, rms, memo_dir=None)
+    first = em.fit(x, rms, memo_dir=tmp_path)
+    (memo,) = tmp_path.glob("*.json")
+    stored = json.loads(memo.read_text())
+    again = em.fit(x, rms, memo_dir=tmp_path)
+    grid = rng.random((50, 3))
+    for e in (first, again):
+        assert np.array_equal(e.gp.kernel_.theta, fresh.gp.kernel_.theta)
+        assert np.array_equal(e.gp.alpha_, fresh.gp.alpha_)
+        assert np.array_equal(e.predict_mm(grid)[1], fresh.predict_mm(grid)[1])
+        assert np.array_equal(e.loo(), fresh.loo())
+    # the optimiser's theta (the kernel's passes through exp and log)
+    np.testing.assert_allclose(stored["theta"], fresh.gp.kernel_.theta, rtol=1e-13)
+    # other data, another memo
+    em.fit(x, rms * 1.1, memo_dir=tmp_path)
+    assert len(list(tmp_path.glob("*.json"))) == 2
+
+
 def test_loo_fraction():
     assert em.loo_fraction(np.array([0.0, 1.9, -2.0, 2.1, -3.0])) == pytest.approx(0.6)
 

@@ -10,8 +10,12 @@ leave-one-out standardised errors at the fitted hyperparameters.
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
@@ -24,6 +28,11 @@ LENGTH_BOUNDS = (0.05, 100.0)  # unit ranges: from a twentieth of the range to i
 NOISE_BOUNDS = (1e-8, 1.0)  # the white term's variance of the normalised log output
 LOO_ACCEPT = 0.90  # the fraction of LOO errors inside +-2 that accepts an emulator
 BATCH = 8192  # rows per prediction batch (bounds the cross-kernel's memory)
+# fitted hyperparameters by the digest of what they were fitted to: each wave's design
+# refits every wave before it, so each fit runs once per machine; with the stored theta
+# scikit-learn computes the same posterior bit for bit (tests/test_emulator.py)
+MEMO_DIR = Path(__file__).resolve().parents[2] / ".cache" / "emulators"
+MEMO_VERSION = 1  # bump when fit's kernel, bounds or optimiser change
 
 
 def log_mean_and_noise(rms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -124,9 +133,17 @@ def _lml(theta: np.ndarray, d2: np.ndarray, y: np.ndarray, alpha: np.ndarray
     return float(lml), grad
 
 
-def fit(x: np.ndarray, rms: np.ndarray) -> Emulator:
+def _memo_path(memo_dir: Path, x: np.ndarray, rms: np.ndarray) -> Path:
+    h = hashlib.sha256(f"{MEMO_VERSION} {LENGTH_BOUNDS} {NOISE_BOUNDS}".encode())
+    for a in (x, np.asarray(rms, dtype=float)):
+        h.update(str(a.shape).encode() + np.ascontiguousarray(a).tobytes())
+    return Path(memo_dir) / f"{h.hexdigest()[:32]}.json"
+
+
+def fit(x: np.ndarray, rms: np.ndarray, memo_dir: Path | None = MEMO_DIR) -> Emulator:
     """Fit an emulator to unit points ``x`` (p, d) and their per-seed RMS ``rms`` (p, n)
-    in mm (item 22: log seed mean, fixed per-point noise, Matern 5/2 + white)."""
+    in mm (item 22: log seed mean, fixed per-point noise, Matern 5/2 + white). The fitted
+    hyperparameters are kept under ``memo_dir`` (None: neither read nor kept)."""
     x = np.atleast_2d(np.asarray(x, dtype=float))
     y, noise = log_mean_and_noise(rms)
     d = x.shape[1]
@@ -138,11 +155,22 @@ def fit(x: np.ndarray, rms: np.ndarray) -> Emulator:
     y_norm = (y - y.mean()) / np.sqrt(scale)
     d2 = (x.T[:, :, None] - x.T[:, None, :]) ** 2
 
+    memo = _memo_path(memo_dir, x, rms) if memo_dir is not None else None
+
     def optimizer(_obj, theta0: np.ndarray, bounds: np.ndarray) -> tuple[np.ndarray, float]:
+        if memo is not None and memo.exists():
+            found = json.loads(memo.read_text())
+            return np.array(found["theta"], dtype=float), float(found["fun"])
         # scikit-learn's own objective builds a (p, p, d) gradient per call; this one is
         # the same function (tests/test_emulator.py), L-BFGS-B as scikit-learn's default
         res = minimize(lambda t: tuple(-v for v in _lml(t, d2, y_norm, alpha)), theta0,
                        jac=True, method="L-BFGS-B", bounds=bounds)
+        if memo is not None:
+            memo.parent.mkdir(parents=True, exist_ok=True)
+            tmp = memo.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(json.dumps({"theta": [float(t) for t in res.x],
+                                       "fun": float(res.fun)}))
+            tmp.replace(memo)  # atomic: parallel designs never read half a file
         return res.x, float(res.fun)
 
     gp = GaussianProcessRegressor(kernel, alpha=alpha, normalize_y=True,
