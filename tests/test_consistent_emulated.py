@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import yaml
 from hydra import compose, initialize_config_dir
@@ -195,3 +196,27 @@ def test_make_consistent_emulated_runs_waves_members_and_the_collect(tmp_path):
     assert not (tmp_path / "cache2" / "sim_train").exists()
     for n in names:
         assert (out / n).read_bytes() == first[n], n
+
+
+def test_the_interior_test_wants_every_number_and_ratio_inside_and_a_close_run():
+    """Readings item 23: each number and each robot's square/circle ratio inside the kept
+    runs' 5-95 % range, and a kept run with every I at most 1.5."""
+    from types import SimpleNamespace
+
+    from pipeline.results.consistent_emulated_report import interior
+
+    ids = ["payload_circle_kmoc", "payload_square_kmoc", "nitinol_circle_kmoc",
+           "nitinol_square_kmoc"]
+    s = SimpleNamespace(ids=ids, z=np.array([0.68, 0.53, 1.22, 2.14]), pairs=[(0, 1), (2, 3)])
+    rng = np.random.default_rng(0)
+    centre = s.z * rng.uniform(0.5, 1.5, (200, 4))  # a cloud around the paper's numbers
+    rms = [np.repeat(centre[:, j:j + 1], 3, axis=1) for j in range(4)]
+    keep, close = np.ones(200, bool), np.full((200, 4), 1.0)
+    assert ": yes;" in interior(s, rms, keep, close, "all")
+    assert "runs with every I at most 1.5: 0." in interior(s, rms, keep, close + 1, "all")
+    # the tube's square tied to its circle: the ratio 1.75 is outside, the numbers inside
+    rms[3] = rms[2] * 1.1
+    line = interior(s, rms, keep, close, "tied")
+    assert ": no;" in line and "nitinol square/circle 1.75 outside" in line
+    assert "payload square/circle 0.78 in" in line
+    assert interior(s, rms, ~keep, close, "none").endswith("no run kept.")

@@ -30,8 +30,39 @@ def _item21_waves(path: Path) -> np.ndarray:
 TITLE = "the consistent twins by emulators"  # the members' headline and section
 
 
+INTERIOR_I = 1.5  # readings item 23: a kept run as close as this on every observation
+INTERIOR_RANGE = (5, 95)  # percentiles of the kept runs each number must lie between
+
+
+def interior(s, rms: list[np.ndarray], keep: np.ndarray, i_run: np.ndarray,
+             label: str) -> str:
+    """Readings item 23's test, "the paper's numbers lie inside the family", over the runs
+    ``keep`` (p,) selects: each of the four numbers and each robot's square/circle ratio
+    inside the 5-95 % range of those runs' seed means, and one of them with every I at
+    most 1.5."""
+    means = np.column_stack([r.mean(axis=1) for r in rms])[keep]
+    quantities = [(ob, means[:, j], s.z[j]) for j, ob in enumerate(s.ids)]
+    for a, b in s.pairs:
+        sq, ci = (b, a) if "square" in s.ids[b] else (a, b)
+        quantities.append((f"{s.ids[sq].split('_')[0]} square/circle",
+                           means[:, sq] / means[:, ci], s.z[sq] / s.z[ci]))
+    if not keep.any():
+        return f"The paper's numbers inside the family, {label}: no run kept."
+    parts, inside = [], True
+    for name, values, z in quantities:
+        lo, hi = np.percentile(values, INTERIOR_RANGE)
+        ok = bool(lo <= z <= hi)
+        inside &= ok
+        parts.append(f"{name} {z:.2f} {'in' if ok else 'outside'} [{lo:.2f}, {hi:.2f}]")
+    close = int(np.all(i_run[keep] <= INTERIOR_I, axis=1).sum())
+    inside &= close > 0
+    return (f"The paper's numbers inside the family (readings item 23), {label} "
+            f"({int(keep.sum())} runs): {'yes' if inside else 'no'}; " + ", ".join(parts)
+            + f"; runs with every I at most {INTERIOR_I:g}: {close}.")
+
+
 def headline(s, source: np.ndarray, waves: list, i_twin: np.ndarray, pass_twin: dict,
-             claims: pd.DataFrame | None) -> list[str]:
+             claims: pd.DataFrame | None, interiors: list[str] = ()) -> list[str]:
     """The report's headline lines (the README quotes them): the region the last wave
     left, the verdict over the members (when any has run), the default twin's measures."""
     from pipeline.results.tables import consistent_count_line
@@ -52,6 +83,7 @@ def headline(s, source: np.ndarray, waves: list, i_twin: np.ndarray, pass_twin: 
              f"the region left is {f0:.2g} of the prior [{lo:.2g}, {hi:.2g}] at some rho "
              f"(rho {per_rho}); narrowed: {', '.join(said['narrowed']) or 'none'}; pinned: "
              f"{', '.join(said['pinned']) or 'none'}."]
+    lines += list(interiors)
     count = consistent_count_line(claims, TITLE) if claims is not None else None
     if count:
         lines.append(count)
@@ -96,10 +128,15 @@ def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: li
           f"{int((source > 0).sum())} of this reading's waves); {rms[0].shape[1]} seeds "
           "each. No simulator run was made for this report.", ""]
 
-    # the default twin, from its own seeds
+    # the default twin, from its own seeds; the runs' own measures
     i_tw, m_tw, pass_tw = imp.run_implausibility(s.z, twin, s.var_obs, s.var_disc, s.pairs)
-    md += ["## Headline", "", *(f"- {line}" for line in headline(s, source, waves, i_tw,
-                                                                pass_tw, claims)), ""]
+    i_run, _, pass_run = imp.run_implausibility(s.z, rms, s.var_obs, s.var_disc, s.pairs)
+    uni = np.all(i_run <= imp.CUT, axis=1)
+    confirmed = (source > 0) & np.any([pass_run[r] for r in imp.RHOS], axis=0)
+    interiors = [interior(s, rms, (source == 0) & uni, i_run, "item 21's kept points"),
+                 interior(s, rms, confirmed, i_run, "item 22's confirmed runs")]
+    md += ["## Headline", "", *(f"- {line}" for line in headline(
+        s, source, waves, i_tw, pass_tw, claims, interiors)), ""]
     worst = int(np.argmax(i_tw[0]))
     md += ["## The default twin", "",
            "Its KMOC runs (data/results/per_seed.csv, 5 seeds), item 21's I and the pair's M:",
@@ -119,11 +156,9 @@ def write(s, x: np.ndarray, rms: list[np.ndarray], source: np.ndarray, waves: li
     md.append("")
 
     # the simulator runs' own measures
-    i_run, _, pass_run = imp.run_implausibility(s.z, rms, s.var_obs, s.var_disc, s.pairs)
     w21 = _item21_waves(points)
     first = np.zeros(len(x), bool)
     first[:len(w21)] = w21 == 1
-    uni = np.all(i_run <= imp.CUT, axis=1)
     md += ["## The simulator runs judged with their own seeds", "",
            "| runs | item 21's cut (I <= 3) | " + " | ".join(f"both, rho {r:g}" for r in
                                                          imp.RHOS) + " | both, some rho |",
