@@ -328,3 +328,22 @@ def test_figure_draws_the_projections_from_the_table_alone(tmp_path):
 def test_a_point_outside_the_waves_is_refused_by_name():
     with pytest.raises(ValueError, match="no design point 0 of wave 9"):
         cm.point_values(_cfg(), 9, 0)
+
+
+def test_results_md_gives_each_family_and_reading():
+    """results.md's lines per twin family (publish.match_lines): item 22's headline from
+    its report, the verdicts over its members and over the union once they have run, and
+    the dynamic family's state."""
+    from pipeline.results import publish, rederive
+
+    rows, claims = rederive.rederive(pd.read_csv(ROOT / "data/results/per_seed.csv"))
+    lines = publish.match_lines(rows, claims)
+    report = (ROOT / publish.EMULATED_REPORT).read_text()
+    if "\n## Headline\n" in report:
+        assert any(line.startswith("With emulators (readings item 22)") for line in lines)
+    emulated = ROOT / publish.EMULATED_DIR / "members.csv"
+    assert any(line.startswith("Over item 22's members") for line in lines) == emulated.exists()
+    assert any(line.startswith("Over both readings' members") for line in lines) == (
+        emulated.exists() or (ROOT / publish.MEMBERS_DIR / "members.csv").exists())
+    dynamic = any((ROOT / publish.DYNAMIC_DIR).rglob("*.jsonl"))
+    assert any(line.startswith("The dynamic family") for line in lines) != dynamic

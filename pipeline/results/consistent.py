@@ -139,15 +139,19 @@ def _verdict_over(verdicts: list[str]) -> str:
 
 
 def extend(rows: pd.DataFrame, claims: pd.DataFrame,
-           members_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+           members_dir: Path | list[Path]) -> tuple[pd.DataFrame, pd.DataFrame]:
     """``rows`` with ``consistent_low``/``consistent_high`` and ``claims`` with
     ``verdict_consistent``/``consistent_split`` from the members under ``members_dir``
-    (unchanged when no member has run)."""
+    (several folders: their union; unchanged when no member has run)."""
     from pipeline.results import rederive, seed_outliers
 
-    index = members_dir / MEMBERS_FILE
-    inputs = pd.read_csv(index) if index.exists() else pd.DataFrame()
-    ids = [i for i in inputs.get("id", []) if (members_dir / f"{i}.csv").exists()]
+    dirs = [members_dir] if isinstance(members_dir, Path) else list(members_dir)
+    found = [pd.read_csv(d / MEMBERS_FILE).assign(folder=str(d)) for d in dirs
+             if (d / MEMBERS_FILE).exists()]
+    inputs = pd.concat(found, ignore_index=True) if found else pd.DataFrame()
+    where = dict(zip(inputs.get("id", []), inputs.get("folder", []), strict=True))
+    inputs = inputs.drop(columns="folder", errors="ignore")
+    ids = [i for i in inputs.get("id", []) if (Path(where[i]) / f"{i}.csv").exists()]
     if not ids:  # no member has run: the tables as they were
         return rows, claims
     rows, claims = rows.copy(), claims.copy()
@@ -155,7 +159,7 @@ def extend(rows: pd.DataFrame, claims: pd.DataFrame,
     claims["verdict_consistent"] = claims["consistent_tally"] = claims["consistent_split"] = ""
     claims["consistent_cause"] = ""
     claims["consistent_members"] = f"{len(ids)} of {len(inputs)}"
-    per_seed = {i: pd.read_csv(members_dir / f"{i}.csv") for i in ids}
+    per_seed = {i: pd.read_csv(Path(where[i]) / f"{i}.csv") for i in ids}
     derived = {i: rederive.rederive(t) for i, t in per_seed.items()}
     failing = {i: set(seed_outliers.outliers(t)["stage"]) for i, t in per_seed.items()}
     reproduced = pd.concat([r.drop_duplicates(ROW_KEY).set_index(ROW_KEY)["reproduced"].rename(i)

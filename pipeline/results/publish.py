@@ -23,6 +23,9 @@ CONFIG = ("source", "seeds", "seed")
 PAPER_FILES = ("data/paper/reported.yaml", "data/paper/deviations.yaml",
                "data/paper/claims.yaml")
 MEMBERS_DIR = "data/results/members"  # the consistent twins' per-seed values (stage consistent)
+EMULATED_DIR = "data/results/members_emulated"  # readings item 22's members
+EMULATED_REPORT = "figures/consistent_emulated.md"  # item 22's report (its headline)
+DYNAMIC_DIR = "data/results/dynamic"  # the dynamic family's stores (readings item 23)
 
 
 def upstream(cfg) -> list[str]:
@@ -33,7 +36,9 @@ def key_extra(cfg) -> dict:
     """Figure code, the paper's numbers and (recorded) the input files also key the output;
     a one-seed or recorded run also the twin's per-seed values its verdicts borrow."""
     h = hashlib.sha256()
-    files = [ROOT / f for f in PAPER_FILES] + sorted((ROOT / MEMBERS_DIR).glob("*.csv"))
+    files = [ROOT / f for f in (*PAPER_FILES, EMULATED_REPORT)] + sorted(
+        p for d in (MEMBERS_DIR, EMULATED_DIR, DYNAMIC_DIR) for p in (ROOT / d).rglob("*")
+        if p.is_file())
     if cfg.source.kind == "recorded":
         files += sorted(Path(cfg.source.dir).glob("*.mcap"))
     if int(cfg.seeds) == 1 or cfg.source.kind == "recorded":
@@ -68,8 +73,32 @@ def tables(ctx: StageContext, summaries: dict[str, Summary]) -> list[Path]:
     per_seed = rederive.per_seed_table(values, found)
     rows, claims = judge_one_run(rows, claims_mod.claims_frame(found), per_seed)
     # the verdict over the consistent twins beside each row (readings item 21)
-    rows, claims = consistent.extend(rows, claims, ROOT / MEMBERS_DIR)
-    return list(tables.write_tables(rows, claims, ctx.workdir, per_seed) or [])
+    extended, claims_21 = consistent.extend(rows, claims, ROOT / MEMBERS_DIR)
+    return list(tables.write_tables(extended, claims_21, ctx.workdir, per_seed,
+                                    matches=match_lines(rows, claims)) or [])
+
+
+def match_lines(rows, claims) -> list[str]:
+    """results.md's lines per twin family and reading (readings items 21-23): item 22's
+    headline (its report), the verdict over its members and over both readings'
+    members, and whether the dynamic family has run."""
+    from pipeline.results import consistent
+    from pipeline.results.tables import consistent_count_line
+
+    report = ROOT / EMULATED_REPORT
+    head = report.read_text().split("\n## Headline\n", 1) if report.exists() else []
+    lines = [" ".join(line[2:].split()) for line in
+             (head[1].split("\n## ", 1)[0].splitlines() if len(head) == 2 else [])
+             if line.startswith("- ") and not line.startswith("- Over ")]
+    for dirs, title in (([ROOT / EMULATED_DIR], "item 22's members (quasi-static)"),
+                        ([ROOT / MEMBERS_DIR, ROOT / EMULATED_DIR],
+                         "both readings' members (quasi-static, the union)")):
+        line = consistent_count_line(consistent.extend(rows, claims, dirs)[1], title)
+        lines += [line] if line else []
+    if not any((ROOT / DYNAMIC_DIR).rglob("*.jsonl")):
+        lines.append("The dynamic family (plant=mujoco consistent=dynamic, readings item 23): "
+                     "no design point run (`make consistent FAMILY=dynamic`).")
+    return lines
 
 
 def draw_all(ctx: StageContext) -> dict:

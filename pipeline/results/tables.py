@@ -180,13 +180,14 @@ def host_measured(names: pd.Series) -> pd.Series:
 
 def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                  per_seed: pd.DataFrame | None = None,
-                 seeds: pd.DataFrame | None = None) -> list[Path]:
+                 seeds: pd.DataFrame | None = None, matches: list[str] = ()) -> list[Path]:
     """Write ``results.csv``, ``claims.csv`` (machine readable, for
     ``python -m pipeline.results.diff``), ``results.md`` and ``results.tex`` under
     ``out_dir``; the host's measured-compute claims to ``host.csv`` (and their
     per-seed lines to ``host_per_seed.csv``) instead (see the module docstring); ``seeds``
     (default ``per_seed``) is only read, for the seeds that fail a path
-    (:mod:`pipeline.results.seed_outliers`)."""
+    (:mod:`pipeline.results.seed_outliers`); ``matches`` the history matches' lines per
+    twin family and reading (:func:`pipeline.results.publish.match_lines`)."""
     from pipeline.results import seed_outliers
 
     seeds = per_seed if seeds is None else seeds
@@ -237,7 +238,12 @@ def write_tables(rows: pd.DataFrame, claims: pd.DataFrame, out_dir: str | Path,
                 *([f"- {c}"] if (c := consistent_count_line(claims)) else []), "",
                 claim_line, "", *note_lines(rows, claims),
                 markdown_table(claims_display(claims)), "",
-                *consistent_lines(claims), *seed_outliers.lines(seeds),
+                *consistent_lines(claims),
+                *(["## The history matches, per twin family", "",
+                   "Which twins the paper's KMOC numbers leave (readings items 21-23; "
+                   "figures/consistent.md, figures/consistent_emulated.md):", "",
+                   *[f"- {line}" for line in matches], ""] if matches else []),
+                *seed_outliers.lines(seeds),
                 "## Reported numbers", "",
                 "Seed means with 95 % percentile bootstrap CIs over seeds; "
                 "ratio = reproduced / reported. The verdict judges the 95 % t-interval of "
