@@ -326,6 +326,7 @@ def test_cli_prints_address_first_and_serves(tmp_path):
         proc.wait(5)
 
 
+@pytest.mark.timeout(150)  # two server processes start (each may take 60 s on a loaded host)
 def test_cli_serves_any_documented_parameter_and_refuses_unknown_names():
     from madqn.hardware.driver import parse_params, serve_plant
 
