@@ -256,33 +256,14 @@ def readme_times() -> list[str]:
     ]
 
 
-def readme_matches() -> list[str]:
-    """The README's lines on the default twin's implausibility and item 22's region, from
-    figures/consistent_emulated.csv."""
-    em = pd.read_csv(ROOT / "figures" / "consistent_emulated.csv")
-
-    def val(section: str, quantity: str, **where) -> float:
-        sel = (em["section"] == section) & (em["quantity"] == quantity)
-        for k, v in where.items():
-            sel &= em[k] == v
-        return float(em.loc[sel, "value"].iloc[0])
-
-    worst = em[(em["section"] == "default_twin") & (em["quantity"] == "I")]
-    worst = worst.loc[worst["value"].idxmax()]
-    assert worst["observation"] == "payload_circle_kmoc"  # the line names the 30 g circle
-    return [f"I_max {val('default_twin', 'I_max'):.2f} (the cut is 3) on KMOC's 30 g circle",
-            f"the region is {val('region', 'fraction', rho='union'):.2f} of the prior "
-            f"[{val('region', 'fraction_low', rho='union'):.3f}, "
-            f"{val('region', 'fraction_high', rho='union'):.2f}]"]
-
-
 def _normal(text: str) -> str:
     return re.sub(r"\s+", " ", text)
 
 
 CASES = ([("docs/pipeline.md", s) for s in pipeline_md()]
          + [("data/paper/deviations.yaml", s) for s in deviations_yaml()]
-         + [("README.md", s) for s in readme_times() + readme_table() + readme_matches()])
+         + [("README.md", s) for s in readme_times() + readme_table()])
+# item 22's headline lines in the README: tests/test_readme_results.py (word for word)
 
 
 @pytest.mark.parametrize("path,expected", CASES, ids=[f"{p}:{i}" for i, (p, _) in
