@@ -30,6 +30,8 @@ make_test:
   - {host: intel, commit: 9e682de, seconds: 318, passed: 666}
   - {host: amd, commit: 4eeea7d, seconds: 614, passed: 759}
   - {host: amd26, commit: 77c8374, seconds: 450, passed: 954}
+  # over the 600 s goal; the slowest new test (results.md's matches, 42 s) moved to make check
+  - {host: amd26, commit: 5eb11f8, seconds: 624, passed: 963}
 
 # make check (the tests marked slow) on an empty cache: it runs the whole paper first (s)
 make_check:

@@ -330,6 +330,7 @@ def test_a_point_outside_the_waves_is_refused_by_name():
         cm.point_values(_cfg(), 9, 0)
 
 
+@pytest.mark.slow  # make check: every member of both readings judged again (about 40 s)
 def test_results_md_gives_each_family_and_reading():
     """results.md's lines per twin family (publish.match_lines): item 22's headline from
     its report, the verdicts over its members and over the union once they have run, and
